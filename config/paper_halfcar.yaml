@@ -1,0 +1,92 @@
+# roadprofile default configuration: the reference paper's vehicle and sensor set-up.
+# Vehicle: Table 1 of Surblys, Slaski, Pikosz, "The usage of laser height sensors for estimating
+# road unevenness profile" (4-DOF pitch-plane half-car). Sensors: its experiment (two lasers,
+# 200 Hz sensors, 5 Hz GPS speed). Every key carries its unit in its name; an unknown or missing
+# key is an error naming the key and this file.
+
+vehicle:
+  body_mass_kg: 765.0                     # M, half of the vehicle body mass
+  front_unsprung_mass_kg: 45.0            # m_f
+  rear_unsprung_mass_kg: 35.0             # m_r
+  front_suspension_stiffness_npm: 22000.0 # k_Mf
+  rear_suspension_stiffness_npm: 18000.0  # k_Mr
+  front_suspension_damping_nspm: 2000.0   # c_Mf
+  rear_suspension_damping_nspm: 1600.0    # c_Mr
+  tyre_stiffness_npm: 182000.0            # k_m
+  tyre_damping_nspm: 200.0                # c_m
+  wheelbase_m: 2.703                      # wb
+  cg_to_front_axle_m: 1.021               # l_f
+  pitch_inertia_kgm2: 900.0               # I_y
+  cg_height_m: 0.55                       # height of the CG above the road (pitch moment lever)
+
+lasers:
+  - sensor_id: LASER_1
+    channel: LASER_1
+    ahead_of_front_axle_m: 1.0            # mount position ahead of the front axle
+    mount_height_m: 0.45                  # mount above the road at static equilibrium
+    beam_angle_from_vertical_deg: 0.0     # beam perpendicular to the body
+    range_min_m: 0.15                     # valid measuring range (HF-500C class)
+    range_max_m: 0.85
+    # 1-sigma of the values above as measured with tape and inclinometer (calibration priors)
+    ahead_of_front_axle_sigma_m: 0.01
+    mount_height_sigma_m: 0.005
+    beam_angle_sigma_deg: 1.0
+  - sensor_id: LASER_2
+    channel: LASER_2
+    ahead_of_front_axle_m: 0.61
+    mount_height_m: 0.45
+    beam_angle_from_vertical_deg: 19.6    # 70.4 deg to the road, pointing forward-down
+    range_min_m: 0.15
+    range_max_m: 0.85
+    ahead_of_front_axle_sigma_m: 0.01
+    mount_height_sigma_m: 0.005
+    beam_angle_sigma_deg: 1.0
+
+sensors:
+  rate_hz: 200.0                          # lasers, IMU and corner accelerometers
+  imu_channel: IMU
+  corner_accel_channel: CORNER_ACCEL
+  speed_channel: VEHICLE_SPEED
+  speed_rate_hz: 5.0
+  speed_latency_s: 0.1                    # GPS speed arrives this long after its sample instant
+  laser_time_offset_s: 0.0                # laser clock minus IMU clock (calibration output)
+
+estimator:
+  mode: complementary                     # complementary (default) or paper
+  reorder_window_s: 0.3                   # inputs older than newest-minus-this are dropped
+  paper_integrator_cutoff_hz: 1.0         # beta of the paper's Int(s) = 1/(s + beta), eq. 7
+  heave_highpass_wavelength_m: 150.0      # complementary mode: heave high-pass corner as a road
+                                          # wavelength (corner in Hz = speed / wavelength)
+  heave_highpass_min_hz: 0.01             # clamp of that corner at low and high speed
+  heave_highpass_max_hz: 0.05
+  pitch_reference_time_constant_s: 3.0    # complementary pitch: blend to the static pitch from
+                                          # longitudinal acceleration with this time constant
+  speed_fusion_time_constant_s: 1.0       # speed: GPS vs integrated x accelerometer blend
+  min_speed_mps: 0.5                      # below this the car counts as standing: no new road
+  sensor_timeout_s: 0.1                   # an input silent this long marks outputs invalid
+  preview_spacing_m: 0.01
+  preview_rate_hz: 50.0
+  status_rate_hz: 1.0
+  profile_channel: ROAD_PROFILE
+  preview_channel: ROAD_PREVIEW
+  status_channel: ESTIMATOR_STATUS
+  lcm_url: "udpm://239.255.76.67:7667?ttl=0"  # ttl=0 keeps packets on this host
+
+# The simulated plant (roadprofile sim). Sources of each default: python/roadprofile/sim/sim_params.py.
+simulation:
+  substep_s: 0.0001                           # exact discretisation, inputs linear per sub-step
+  tyre_lift_off: true                         # tyres cannot pull the road: wheels leave and land
+  laser_noise_std_m: 0.0001                   # HF-500C class (assumed)
+  laser_quantisation_m: 0.00001
+  laser_dropout_probability: 0.001
+  laser_dropout_mean_samples: 3.0
+  accel_noise_density_mps2_per_rthz: 0.00245  # ADXL327 datasheet: 250 ug/rtHz
+  accel_bias_std_mps2: 0.05
+  accel_bias_drift_mps2_per_rts: 0.0005
+  accel_quantisation_mps2: 0.007              # 16-bit ADC over +-10 V at 420 mV/g
+  gyro_noise_density_radps_per_rthz: 0.0002   # YRS3 class (assumed)
+  gyro_bias_std_radps: 0.0017
+  gyro_bias_drift_radps_per_rts: 0.00002
+  gyro_quantisation_radps: 0.0001
+  speed_noise_std_mps: 0.05                   # 5 Hz Garmin-class GPS
+  speed_dropout_probability: 0.01

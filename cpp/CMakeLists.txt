@@ -1,0 +1,28 @@
+# Pure estimator core: plain C++ on Eigen. No LCM, no I/O.
+add_library(rp_core STATIC
+  core/params.cpp
+)
+target_include_directories(rp_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rp_core PUBLIC Eigen3::Eigen)
+
+# YAML configuration loader (strict keys).
+add_library(rp_config STATIC config/config_loader.cpp)
+target_link_libraries(rp_config PUBLIC rp_core PRIVATE yaml-cpp)
+
+add_executable(rp-lcm-echo tools/lcm_echo.cpp)
+target_link_libraries(rp-lcm-echo PRIVATE roadprofile_lcmtypes lcm)
+
+# Python bindings of the core, written into the roadprofile package.
+pybind11_add_module(_core python/bindings.cpp)
+target_link_libraries(_core PRIVATE rp_config rp_core yaml-cpp)
+set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_SOURCE_DIR}/python/roadprofile)
+
+# Simulated plant dynamics (used only by the Python simulator, never by the estimator).
+add_library(rp_plant STATIC plant/half_car_dynamics.cpp plant/half_car_simulator.cpp)
+target_include_directories(rp_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rp_plant PUBLIC Eigen3::Eigen)
+
+
+pybind11_add_module(_plant python/plant_bindings.cpp)
+target_link_libraries(_plant PRIVATE rp_plant)
+set_target_properties(_plant PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_SOURCE_DIR}/python/roadprofile)

@@ -1,0 +1,270 @@
+#include "config/config_loader.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <fstream>
+#include <iomanip>
+#include <set>
+#include <sstream>
+#include <vector>
+
+namespace roadprofile {
+namespace {
+
+size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1])});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+// Reads the keys of one YAML map and remembers which were read, so that unread keys can be
+// reported as unknown with the closest known key as a suggestion.
+class MapReader {
+ public:
+  MapReader(const YAML::Node& node, std::string prefix, const std::string& file)
+      : node_(node), prefix_(std::move(prefix)), file_(file) {
+    if (!node_.IsMap()) fail(prefix_.empty() ? "the file" : prefix_, "must be a mapping of key: value");
+  }
+
+  template <typename T>
+  void read(const std::string& key, T* out) {
+    known_.insert(key);
+    const YAML::Node v = node_[key];
+    if (!v) {
+      // Reported by finish(), after unknown keys: a misspelled key is both, and the unknown
+      // key's message (with its suggestion) is the useful one.
+      if (missing_.empty()) missing_ = key;
+      return;
+    }
+    try {
+      *out = v.as<T>();
+    } catch (const YAML::Exception&) {
+      fail(path(key), std::string("has the wrong type (expected ") + type_name<T>() + ")");
+    }
+  }
+  YAML::Node child(const std::string& key) {
+    known_.insert(key);
+    const YAML::Node v = node_[key];
+    if (!v) fail(path(key), "is missing");
+    return v;
+  }
+  void skip(const std::string& key) { known_.insert(key); }
+  void expect_keys(std::initializer_list<const char*> keys) {
+    for (const char* k : keys) known_.insert(k);
+    finish();
+  }
+
+  // Call after all reads: any key not read is unknown.
+  void finish() const {
+    for (const auto& kv : node_) {
+      const std::string key = kv.first.as<std::string>();
+      if (known_.count(key)) continue;
+      std::string best;
+      size_t best_d = 1000;
+      for (const auto& k : known_) {
+        const size_t d = edit_distance(key, k);
+        if (d < best_d) { best_d = d; best = k; }
+      }
+      std::string msg = "is not a known key";
+      if (best_d <= 4) msg += " (did you mean '" + path(best) + "'?)";
+      fail(path(key), msg);
+    }
+    if (!missing_.empty()) fail(path(missing_), "is missing");
+  }
+  std::string path(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw ConfigError(file_ + ": config key '" + key + "' " + what);
+  }
+
+ private:
+  template <typename T> static const char* type_name() {
+    if constexpr (std::is_same_v<T, std::string>) return "a string";
+    else if constexpr (std::is_same_v<T, bool>) return "true or false";
+    else return "a number";
+  }
+  YAML::Node node_;
+  std::string prefix_;
+  const std::string& file_;
+  std::set<std::string> known_;
+  std::string missing_;
+};
+
+void read_vehicle(MapReader r, VehicleParams* v) {
+  r.read("body_mass_kg", &v->body_mass_kg);
+  r.read("front_unsprung_mass_kg", &v->front_unsprung_mass_kg);
+  r.read("rear_unsprung_mass_kg", &v->rear_unsprung_mass_kg);
+  r.read("front_suspension_stiffness_npm", &v->front_suspension_stiffness_npm);
+  r.read("rear_suspension_stiffness_npm", &v->rear_suspension_stiffness_npm);
+  r.read("front_suspension_damping_nspm", &v->front_suspension_damping_nspm);
+  r.read("rear_suspension_damping_nspm", &v->rear_suspension_damping_nspm);
+  r.read("tyre_stiffness_npm", &v->tyre_stiffness_npm);
+  r.read("tyre_damping_nspm", &v->tyre_damping_nspm);
+  r.read("wheelbase_m", &v->wheelbase_m);
+  r.read("cg_to_front_axle_m", &v->cg_to_front_axle_m);
+  r.read("pitch_inertia_kgm2", &v->pitch_inertia_kgm2);
+  r.read("cg_height_m", &v->cg_height_m);
+  r.finish();
+}
+
+void read_laser(MapReader r, LaserParams* l) {
+  r.read("sensor_id", &l->sensor_id);
+  r.read("channel", &l->channel);
+  r.read("ahead_of_front_axle_m", &l->ahead_of_front_axle_m);
+  r.read("mount_height_m", &l->mount_height_m);
+  r.read("beam_angle_from_vertical_deg", &l->beam_angle_from_vertical_deg);
+  r.read("range_min_m", &l->range_min_m);
+  r.read("range_max_m", &l->range_max_m);
+  r.read("ahead_of_front_axle_sigma_m", &l->ahead_of_front_axle_sigma_m);
+  r.read("mount_height_sigma_m", &l->mount_height_sigma_m);
+  r.read("beam_angle_sigma_deg", &l->beam_angle_sigma_deg);
+  r.finish();
+}
+
+void read_sensors(MapReader r, SensorParams* s) {
+  r.read("rate_hz", &s->rate_hz);
+  r.read("imu_channel", &s->imu_channel);
+  r.read("corner_accel_channel", &s->corner_accel_channel);
+  r.read("speed_channel", &s->speed_channel);
+  r.read("speed_rate_hz", &s->speed_rate_hz);
+  r.read("speed_latency_s", &s->speed_latency_s);
+  r.read("laser_time_offset_s", &s->laser_time_offset_s);
+  r.finish();
+}
+
+void read_estimator(MapReader r, EstimatorParams* e) {
+  std::string mode;
+  r.read("mode", &mode);
+  if (!parse_estimator_mode(mode, &e->mode))
+    r.fail(r.path("mode"), "must be 'complementary' or 'paper', got '" + mode + "'");
+  r.read("reorder_window_s", &e->reorder_window_s);
+  r.read("paper_integrator_cutoff_hz", &e->paper_integrator_cutoff_hz);
+  r.read("heave_highpass_wavelength_m", &e->heave_highpass_wavelength_m);
+  r.read("heave_highpass_min_hz", &e->heave_highpass_min_hz);
+  r.read("heave_highpass_max_hz", &e->heave_highpass_max_hz);
+  r.read("pitch_reference_time_constant_s", &e->pitch_reference_time_constant_s);
+  r.read("speed_fusion_time_constant_s", &e->speed_fusion_time_constant_s);
+  r.read("min_speed_mps", &e->min_speed_mps);
+  r.read("sensor_timeout_s", &e->sensor_timeout_s);
+  r.read("preview_spacing_m", &e->preview_spacing_m);
+  r.read("preview_rate_hz", &e->preview_rate_hz);
+  r.read("status_rate_hz", &e->status_rate_hz);
+  r.read("profile_channel", &e->profile_channel);
+  r.read("preview_channel", &e->preview_channel);
+  r.read("status_channel", &e->status_channel);
+  r.read("lcm_url", &e->lcm_url);
+  r.finish();
+}
+
+}  // namespace
+
+SystemConfig parse_config(const std::string& yaml_text, const std::string& source_name) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(source_name + ": not valid YAML: " + e.what());
+  }
+  SystemConfig c;
+  c.source_path = source_name;
+  MapReader top(root, "", source_name);
+  top.expect_keys({"vehicle", "lasers", "sensors", "estimator", "simulation", "calibration"});
+  read_vehicle(MapReader(top.child("vehicle"), "vehicle", source_name), &c.vehicle);
+  const YAML::Node lasers = top.child("lasers");
+  if (!lasers.IsSequence() || lasers.size() == 0)
+    top.fail("lasers", "must be a non-empty list of lasers");
+  c.lasers.clear();
+  for (size_t i = 0; i < lasers.size(); ++i) {
+    LaserParams l;
+    read_laser(MapReader(lasers[i], "lasers[" + std::to_string(i) + "]", source_name), &l);
+    c.lasers.push_back(l);
+  }
+  read_sensors(MapReader(top.child("sensors"), "sensors", source_name), &c.sensors);
+  read_estimator(MapReader(top.child("estimator"), "estimator", source_name), &c.estimator);
+  const std::string problem = validate(c);
+  if (!problem.empty()) throw ConfigError(source_name + ": " + problem);
+  return c;
+}
+
+SystemConfig load_config(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open config file (check the path, or use config/paper_halfcar.yaml)");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_config(ss.str(), path);
+}
+
+std::string to_yaml(const SystemConfig& c, const std::string& extra_comment) {
+  std::ostringstream o;
+  o << std::setprecision(10);
+  if (!extra_comment.empty()) {
+    std::istringstream lines(extra_comment);
+    for (std::string line; std::getline(lines, line);) o << "# " << line << "\n";
+  }
+  const VehicleParams& v = c.vehicle;
+  o << "vehicle:\n"
+    << "  body_mass_kg: " << v.body_mass_kg << "\n"
+    << "  front_unsprung_mass_kg: " << v.front_unsprung_mass_kg << "\n"
+    << "  rear_unsprung_mass_kg: " << v.rear_unsprung_mass_kg << "\n"
+    << "  front_suspension_stiffness_npm: " << v.front_suspension_stiffness_npm << "\n"
+    << "  rear_suspension_stiffness_npm: " << v.rear_suspension_stiffness_npm << "\n"
+    << "  front_suspension_damping_nspm: " << v.front_suspension_damping_nspm << "\n"
+    << "  rear_suspension_damping_nspm: " << v.rear_suspension_damping_nspm << "\n"
+    << "  tyre_stiffness_npm: " << v.tyre_stiffness_npm << "\n"
+    << "  tyre_damping_nspm: " << v.tyre_damping_nspm << "\n"
+    << "  wheelbase_m: " << v.wheelbase_m << "\n"
+    << "  cg_to_front_axle_m: " << v.cg_to_front_axle_m << "\n"
+    << "  pitch_inertia_kgm2: " << v.pitch_inertia_kgm2 << "\n"
+    << "  cg_height_m: " << v.cg_height_m << "\n";
+  o << "lasers:\n";
+  for (const LaserParams& l : c.lasers) {
+    o << "  - sensor_id: " << l.sensor_id << "\n"
+      << "    channel: " << l.channel << "\n"
+      << "    ahead_of_front_axle_m: " << l.ahead_of_front_axle_m << "\n"
+      << "    mount_height_m: " << l.mount_height_m << "\n"
+      << "    beam_angle_from_vertical_deg: " << l.beam_angle_from_vertical_deg << "\n"
+      << "    range_min_m: " << l.range_min_m << "\n"
+      << "    range_max_m: " << l.range_max_m << "\n"
+      << "    ahead_of_front_axle_sigma_m: " << l.ahead_of_front_axle_sigma_m << "\n"
+      << "    mount_height_sigma_m: " << l.mount_height_sigma_m << "\n"
+      << "    beam_angle_sigma_deg: " << l.beam_angle_sigma_deg << "\n";
+  }
+  const SensorParams& s = c.sensors;
+  o << "sensors:\n"
+    << "  rate_hz: " << s.rate_hz << "\n"
+    << "  imu_channel: " << s.imu_channel << "\n"
+    << "  corner_accel_channel: " << s.corner_accel_channel << "\n"
+    << "  speed_channel: " << s.speed_channel << "\n"
+    << "  speed_rate_hz: " << s.speed_rate_hz << "\n"
+    << "  speed_latency_s: " << s.speed_latency_s << "\n"
+    << "  laser_time_offset_s: " << s.laser_time_offset_s << "\n";
+  const EstimatorParams& e = c.estimator;
+  o << "estimator:\n"
+    << "  mode: " << to_string(e.mode) << "\n"
+    << "  reorder_window_s: " << e.reorder_window_s << "\n"
+    << "  paper_integrator_cutoff_hz: " << e.paper_integrator_cutoff_hz << "\n"
+    << "  heave_highpass_wavelength_m: " << e.heave_highpass_wavelength_m << "\n"
+    << "  heave_highpass_min_hz: " << e.heave_highpass_min_hz << "\n"
+    << "  heave_highpass_max_hz: " << e.heave_highpass_max_hz << "\n"
+    << "  pitch_reference_time_constant_s: " << e.pitch_reference_time_constant_s << "\n"
+    << "  speed_fusion_time_constant_s: " << e.speed_fusion_time_constant_s << "\n"
+    << "  min_speed_mps: " << e.min_speed_mps << "\n"
+    << "  sensor_timeout_s: " << e.sensor_timeout_s << "\n"
+    << "  preview_spacing_m: " << e.preview_spacing_m << "\n"
+    << "  preview_rate_hz: " << e.preview_rate_hz << "\n"
+    << "  status_rate_hz: " << e.status_rate_hz << "\n"
+    << "  profile_channel: " << e.profile_channel << "\n"
+    << "  preview_channel: " << e.preview_channel << "\n"
+    << "  status_channel: " << e.status_channel << "\n"
+    << "  lcm_url: \"" << e.lcm_url << "\"\n";
+  return o.str();
+}
+
+}  // namespace roadprofile

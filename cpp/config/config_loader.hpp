@@ -1,0 +1,26 @@
+// Loads a SystemConfig from YAML, strictly: a missing, unknown (misspelled) or mistyped key is an
+// error whose message names the key and the file. The top-level `simulation` section belongs to the
+// Python plant and is skipped here.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include "core/params.hpp"
+
+namespace roadprofile {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Throws ConfigError.
+SystemConfig load_config(const std::string& path);
+SystemConfig parse_config(const std::string& yaml_text, const std::string& source_name);
+
+// Writes the config back as YAML (same keys as the loader reads). `extra_comment` lines are put at
+// the top as comments. Used by the calibration tool to emit a calibrated config.
+std::string to_yaml(const SystemConfig& config, const std::string& extra_comment = "");
+
+}  // namespace roadprofile

@@ -1,0 +1,96 @@
+// Parameter structs of the whole system, with the reference paper's values as defaults.
+// Plain data, no I/O: the YAML loader (cpp/config) fills them, the core and the tools read them.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace roadprofile {
+
+// Table 1 of the reference paper: 4-DOF pitch-plane half-car.
+struct VehicleParams {
+  double body_mass_kg = 765.0;
+  double front_unsprung_mass_kg = 45.0;
+  double rear_unsprung_mass_kg = 35.0;
+  double front_suspension_stiffness_npm = 22000.0;
+  double rear_suspension_stiffness_npm = 18000.0;
+  double front_suspension_damping_nspm = 2000.0;
+  double rear_suspension_damping_nspm = 1600.0;
+  double tyre_stiffness_npm = 182000.0;
+  double tyre_damping_nspm = 200.0;
+  double wheelbase_m = 2.703;
+  double cg_to_front_axle_m = 1.021;
+  double pitch_inertia_kgm2 = 900.0;
+  double cg_height_m = 0.55;
+
+  double cg_to_rear_axle_m() const { return wheelbase_m - cg_to_front_axle_m; }
+  // Quasi-static pitch stiffness of the suspension springs about the CG (N m/rad).
+  double pitch_stiffness_nmprad() const {
+    const double l_r = cg_to_rear_axle_m();
+    return front_suspension_stiffness_npm * cg_to_front_axle_m * cg_to_front_axle_m +
+           rear_suspension_stiffness_npm * l_r * l_r;
+  }
+};
+
+struct LaserParams {
+  std::string sensor_id = "LASER_1";
+  std::string channel = "LASER_1";
+  double ahead_of_front_axle_m = 1.0;
+  double mount_height_m = 0.45;
+  double beam_angle_from_vertical_deg = 0.0;  // positive: beam points forward-down
+  double range_min_m = 0.15;
+  double range_max_m = 0.85;
+  double ahead_of_front_axle_sigma_m = 0.01;
+  double mount_height_sigma_m = 0.005;
+  double beam_angle_sigma_deg = 1.0;
+};
+
+struct SensorParams {
+  double rate_hz = 200.0;
+  std::string imu_channel = "IMU";
+  std::string corner_accel_channel = "CORNER_ACCEL";
+  std::string speed_channel = "VEHICLE_SPEED";
+  double speed_rate_hz = 5.0;
+  double speed_latency_s = 0.1;
+  double laser_time_offset_s = 0.0;
+};
+
+enum class EstimatorMode { kPaper, kComplementary };
+
+struct EstimatorParams {
+  EstimatorMode mode = EstimatorMode::kComplementary;
+  double reorder_window_s = 0.3;
+  double paper_integrator_cutoff_hz = 1.0;
+  double heave_highpass_wavelength_m = 150.0;
+  double heave_highpass_min_hz = 0.01;
+  double heave_highpass_max_hz = 0.05;
+  double pitch_reference_time_constant_s = 3.0;
+  double speed_fusion_time_constant_s = 1.0;
+  double min_speed_mps = 0.5;
+  double sensor_timeout_s = 0.1;
+  double preview_spacing_m = 0.01;
+  double preview_rate_hz = 50.0;
+  double status_rate_hz = 1.0;
+  std::string profile_channel = "ROAD_PROFILE";
+  std::string preview_channel = "ROAD_PREVIEW";
+  std::string status_channel = "ESTIMATOR_STATUS";
+  std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
+};
+
+struct SystemConfig {
+  VehicleParams vehicle;
+  std::vector<LaserParams> lasers{LaserParams{}};
+  SensorParams sensors;
+  EstimatorParams estimator;
+  std::string source_path;  // file it was loaded from, for messages
+};
+
+std::string to_string(EstimatorMode mode);
+// Returns false (and leaves *mode alone) for an unknown name.
+bool parse_estimator_mode(const std::string& name, EstimatorMode* mode);
+
+// Checks physical sanity (positive masses, rates, ranges...). Returns an empty string when valid,
+// else one message naming the offending key.
+std::string validate(const SystemConfig& config);
+
+}  // namespace roadprofile

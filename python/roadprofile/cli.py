@@ -1,0 +1,25 @@
+"""The `roadprofile` command: one entry point, one subcommand per test-day job."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="roadprofile",
+        description="Road profile from laser height sensors: simulated plant, plots, spy.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    from roadprofile import sim_cli
+    sim_cli.add_parser(sub)
+    args = parser.parse_args(argv)
+    if not args.command:
+        parser.print_help()
+        return 2
+    return args.run(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,104 @@
+"""LCM helpers shared by the tools: bus URLs, decoding by fingerprint, the real LCM binaries."""
+
+from __future__ import annotations
+
+import os
+import random
+import sys
+import sysconfig
+from pathlib import Path
+
+import roadprofile
+
+DEFAULT_URL = "udpm://239.255.76.67:7667?ttl=0"
+
+
+class DecodeError(ValueError):
+    """Bytes that are not a roadprofile message (unknown fingerprint, truncated or corrupt)."""
+
+
+def message_classes() -> dict[bytes, type]:
+    """Packed fingerprint -> message class, for every roadprofile type."""
+    out = {}
+    for name in roadprofile.MESSAGE_TYPES:
+        cls = getattr(roadprofile, name)
+        out[cls._get_packed_fingerprint()] = cls
+    return out
+
+
+_CLASSES: dict[bytes, type] | None = None
+
+
+def decode_any(data: bytes):
+    """Decode bytes as whichever roadprofile type their fingerprint names.
+
+    Raises DecodeError with the reason when the bytes are too short, of an unknown type, or
+    truncated/corrupt.
+    """
+    global _CLASSES
+    if _CLASSES is None:
+        _CLASSES = message_classes()
+    if len(data) < 8:
+        raise DecodeError(f"{len(data)} bytes: too short for an LCM message (8-byte fingerprint)")
+    cls = _CLASSES.get(bytes(data[:8]))
+    if cls is None:
+        raise DecodeError(f"unknown fingerprint {bytes(data[:8]).hex()}: not a roadprofile message")
+    try:
+        return cls.decode(data)
+    except Exception as exc:  # lcm-gen raises ValueError or struct.error
+        raise DecodeError(f"{cls.__name__}: truncated or corrupt ({len(data)} bytes): {exc}") from exc
+
+
+def isolated_url(port: int | None = None) -> str:
+    """A udpm URL on loopback (ttl=0) with its own port, so tests and demos do not hear others."""
+    if port is None:
+        port = random.randint(20000, 60000)
+    return f"udpm://239.255.76.67:{port}?ttl=0"
+
+
+def lcm_site_dir() -> Path:
+    return Path(sysconfig.get_paths()["purelib"])
+
+
+def real_lcm_binary(name: str) -> str:
+    """Path of the real lcm-logger / lcm-logplayer / lcm-spy program shipped in the lcm wheel.
+
+    The commands of the same name on the venv's PATH are Python wrappers that start the real
+    program as a child; SIGTERM to the wrapper leaves the child running, so supervisors use these.
+    """
+    p = lcm_site_dir() / "bin" / name
+    if not p.exists():
+        raise FileNotFoundError(f"{p} not found: is the lcm wheel installed in this environment?")
+    return str(p)
+
+
+def lcm_jar() -> str:
+    return str(lcm_site_dir() / "share" / "java" / "lcm.jar")
+
+
+def repo_root() -> Path:
+    return Path(__file__).resolve().parents[2]
+
+
+def build_dir() -> Path:
+    return Path(os.environ.get("RP_BUILD", repo_root() / "build"))
+
+
+def binary(name: str) -> str:
+    """Path of one of the project's executables in build/bin."""
+    p = build_dir() / "bin" / name
+    if not p.exists():
+        sys.exit(f"roadprofile: {p} not found: build first (./tools/test or ./tools/demo build everything)")
+    return str(p)
+
+
+def types_jar() -> str:
+    return str(build_dir() / "java" / "roadprofile_lcmtypes.jar")
+
+
+def lcm_env() -> dict:
+    """Environment for child processes that link liblcm from the wheel."""
+    env = dict(os.environ)
+    lib = str(lcm_site_dir() / "lib")
+    env["LD_LIBRARY_PATH"] = lib + (":" + env["LD_LIBRARY_PATH"] if env.get("LD_LIBRARY_PATH") else "")
+    return env
