@@ -106,8 +106,10 @@ def test_tyre_lifts_off_over_the_bump_and_lands_again_instead_of_pulling_the_roa
     assert (~contact).sum() > 20
     assert contact[-1000:].all()
     # while airborne the wheel is above the unloaded-tyre height: no force can reach it
-    air = ~contact
-    assert np.all(k_t * (u[air, 0] - x[air, 2]) + c_t * (u[air, 1] - x[air, 6]) < -plant.dyn.front_static_load_n + 1.0)
+    # while airborne the tyre is unloaded (spring at or past its free length) or would pull
+    w = plant.dyn.front_static_load_n
+    spring = w + k_t * (u[air, 0] - x[air, 2])
+    assert np.all(np.minimum(spring, spring + c_t * (u[air, 1] - x[air, 6])) <= 1e-6)
     # in contact the tyre only ever pushes
     assert total[contact].min() > -1.0
     # WITHOUT lift-off the linear tyre pulls the wheel down (tension), which a real tyre cannot
