@@ -105,7 +105,7 @@ def test_tyre_lifts_off_over_the_bump_and_lands_again_instead_of_pulling_the_roa
     # GIVEN lift-off: the front wheel leaves the road over the bump's far side and lands again
     assert (~contact).sum() > 20
     assert contact[-1000:].all()
-    # while airborne the wheel is above the unloaded-tyre height: no force can reach it
+    air = ~contact
     # while airborne the tyre is unloaded (spring at or past its free length) or would pull
     w = plant.dyn.front_static_load_n
     spring = w + k_t * (u[air, 0] - x[air, 2])
