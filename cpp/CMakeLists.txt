@@ -1,6 +1,14 @@
 # Pure estimator core: plain C++ on Eigen. No LCM, no I/O.
 add_library(rp_core STATIC
   core/params.cpp
+  core/signal_filters.cpp
+  core/beam_geometry.cpp
+  core/speed_estimator.cpp
+  core/pitch_load_model.cpp
+  core/body_motion.cpp
+  core/body_history.cpp
+  core/preview_map.cpp
+  core/estimator.cpp
 )
 target_include_directories(rp_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rp_core PUBLIC Eigen3::Eigen)
@@ -26,3 +34,10 @@ target_link_libraries(rp_plant PUBLIC Eigen3::Eigen)
 pybind11_add_module(_plant python/plant_bindings.cpp)
 target_link_libraries(_plant PRIVATE rp_plant)
 set_target_properties(_plant PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_SOURCE_DIR}/python/roadprofile)
+
+# The in-car estimator process (LCM I/O around the core).
+add_library(rp_estimator_node STATIC estimator/message_codec.cpp estimator/estimator_node.cpp)
+target_link_libraries(rp_estimator_node PUBLIC rp_core roadprofile_lcmtypes)
+add_executable(roadprofile-estimator estimator/main.cpp)
+target_link_libraries(roadprofile-estimator PRIVATE rp_estimator_node rp_config lcm)
+target_compile_definitions(roadprofile-estimator PRIVATE RP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,265 @@
+#include "core/estimator.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace roadprofile {
+
+namespace {
+constexpr int kBackwardsRunForRestart = 20;  // consecutive backwards samples = the clock was reset
+constexpr double kSettleAfterGapS = 2.0;
+constexpr double kPreviewBehindAxleM = 3.5;  // kept behind the front axle (rear wheel + margin)
+
+bool finite3(const std::array<double, 3>& a) {
+  return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]);
+}
+bool finite4(const std::array<double, 4>& a) {
+  return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]) && std::isfinite(a[3]);
+}
+
+double max_footprint_ahead_m(const SystemConfig& c) {
+  double m = 0.0;
+  for (const LaserParams& l : c.lasers)
+    m = std::max(m, l.ahead_of_front_axle_m + l.mount_height_m * std::tan(std::abs(l.beam_angle_from_vertical_deg) * M_PI / 180.0));
+  return m;
+}
+}  // namespace
+
+Estimator::Estimator(const SystemConfig& c)
+    : config_(c),
+      paper_(c.estimator.mode == EstimatorMode::kPaper),
+      period_us_(static_cast<int64_t>(std::llround(1e6 / c.sensors.rate_hz))),
+      speed_(!paper_, c.estimator.speed_fusion_time_constant_s, c.estimator.min_speed_mps,
+             std::max(1.0, 2.0 * c.estimator.reorder_window_s)),
+      paper_motion_(c.estimator),
+      complementary_(c.estimator, c.vehicle, 1.0 / c.sensors.rate_hz),
+      history_(static_cast<size_t>(std::ceil(std::max(1.0, 2.0 * c.estimator.reorder_window_s) * c.sensors.rate_hz)) + 8),
+      map_(c.estimator.preview_spacing_m, max_footprint_ahead_m(c) + kPreviewBehindAxleM + 5.0,
+           static_cast<int>(c.lasers.size())),
+      last_laser_utime_(c.lasers.size(), INT64_MIN),
+      laser_backwards_(c.lasers.size(), 0) {
+  for (const LaserParams& l : c.lasers) mounts_.push_back(LaserMount::from_params(l, c.vehicle));
+  // Corners: (l_r f_front + l_f f_rear) / wb is the CG's specific force (the pitch acceleration
+  // cancels); with equal sensors its variance is (l_r^2 + l_f^2) / wb^2 / 2 of one sensor's.
+  const double lf = c.vehicle.cg_to_front_axle_m, lr = c.vehicle.cg_to_rear_axle_m(), wb = c.vehicle.wheelbase_m;
+  const double var_corner = (lf * lf + lr * lr) / (wb * wb) / 2.0;
+  corner_weight_ = 1.0 / (1.0 + var_corner);  // inverse-variance weight against the IMU (var 1)
+  const size_t n = static_cast<size_t>(std::floor(max_footprint_ahead_m(c) / c.estimator.preview_spacing_m)) + 1;
+  preview_.spacing_m = c.estimator.preview_spacing_m;
+  preview_.height_m.assign(n, 0.0);
+  preview_.valid.assign(n, 0);
+}
+
+bool Estimator::monotonic(int64_t utime, int64_t* last, int* backwards_run) {
+  if (utime > *last) { *last = utime; *backwards_run = 0; return true; }
+  if (utime < *last) ++*backwards_run;
+  if (*backwards_run >= kBackwardsRunForRestart) {
+    // Not a stray sample: this sensor's clock went back for good. Start over on the new clock.
+    restart(utime);
+    *last = utime;
+    return true;
+  }
+  return false;
+}
+
+void Estimator::restart(int64_t utime) {
+  speed_ = SpeedEstimator(!paper_, config_.estimator.speed_fusion_time_constant_s,
+                          config_.estimator.min_speed_mps, std::max(1.0, 2.0 * config_.estimator.reorder_window_s));
+  paper_motion_ = PaperBodyMotion(config_.estimator);
+  complementary_ = ComplementaryBodyMotion(config_.estimator, config_.vehicle, 1.0 / config_.sensors.rate_hz);
+  history_.clear();
+  map_.clear();
+  have_pending_imu_ = have_corner_ = false;
+  last_imu_utime_ = last_corner_utime_ = last_speed_utime_ = INT64_MIN;
+  std::fill(last_laser_utime_.begin(), last_laser_utime_.end(), INT64_MIN);
+  imu_backwards_ = corner_backwards_ = speed_backwards_ = 0;
+  std::fill(laser_backwards_.begin(), laser_backwards_.end(), 0);
+  last_inertial_utime_ = INT64_MIN;
+  settle_until_utime_ = utime + static_cast<int64_t>(kSettleAfterGapS * 1e6);
+  newest_utime_ = utime;
+  clock_reset_utime_ = utime;
+  pitch_estimate_ = 0.0;
+}
+
+InputResult Estimator::add_imu(const ImuSample& s) {
+  if (!finite3(s.accel_mps2) || !finite3(s.gyro_radps) || std::abs(s.accel_mps2[2]) > 200.0) return InputResult::kInvalid;
+  if (!monotonic(s.utime, &last_imu_utime_, &imu_backwards_)) return InputResult::kRejected;
+  newest_utime_ = std::max(newest_utime_, s.utime);
+  if (have_pending_imu_) flush_pending_imu();
+  if (have_corner_ && std::llabs(corner_.utime - s.utime) < period_us_ / 2) {
+    process_inertial(s, &corner_);
+    have_corner_ = false;
+  } else {
+    pending_imu_ = s;
+    have_pending_imu_ = true;
+  }
+  return InputResult::kAccepted;
+}
+
+InputResult Estimator::add_corner_accel(const CornerAccelSample& s) {
+  if (!finite4(s.body_mps2) || !finite4(s.wheel_mps2)) return InputResult::kInvalid;
+  if (!monotonic(s.utime, &last_corner_utime_, &corner_backwards_)) return InputResult::kRejected;
+  newest_utime_ = std::max(newest_utime_, s.utime);
+  if (have_pending_imu_ && std::llabs(pending_imu_.utime - s.utime) < period_us_ / 2) {
+    have_pending_imu_ = false;
+    process_inertial(pending_imu_, &s);
+  } else {
+    corner_ = s;  // the IMU sample of this instant has not come yet
+    have_corner_ = true;
+  }
+  return InputResult::kAccepted;
+}
+
+void Estimator::flush_pending_imu() {
+  have_pending_imu_ = false;
+  process_inertial(pending_imu_, nullptr);
+}
+
+void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* corner) {
+  const int64_t gap_us = static_cast<int64_t>(config_.estimator.sensor_timeout_s * 1e6);
+  double dt = 1.0 / config_.sensors.rate_hz;
+  if (last_inertial_utime_ != INT64_MIN) {
+    const int64_t d = imu.utime - last_inertial_utime_;
+    if (d > gap_us) {
+      // An inertial gap: the body moved unseen. Restart the body filters and let them settle.
+      paper_motion_ = PaperBodyMotion(config_.estimator);
+      complementary_ = ComplementaryBodyMotion(config_.estimator, config_.vehicle, dt);
+      settle_until_utime_ = imu.utime + static_cast<int64_t>(kSettleAfterGapS * 1e6);
+    } else {
+      dt = d * 1e-6;
+    }
+  }
+  last_inertial_utime_ = imu.utime;
+  // Longitudinal acceleration: the x specific force plus gravity's share through pitch.
+  const double accel_x_meas = imu.accel_mps2[0] + kGravityMps2 * std::sin(pitch_estimate_);
+  speed_.propagate(imu.utime, accel_x_meas);
+
+  InertialInput in;
+  in.dt_s = dt;
+  in.accel_x_mps2 = imu.accel_mps2[0];
+  in.accel_z_imu_mps2 = imu.accel_mps2[2];
+  in.accel_z_mps2 = imu.accel_mps2[2];
+  if (corner) {
+    const VehicleParams& v = config_.vehicle;
+    const double f_front = 0.5 * (corner->body_mps2[0] + corner->body_mps2[1]);
+    const double f_rear = 0.5 * (corner->body_mps2[2] + corner->body_mps2[3]);
+    const double f_cg = (v.cg_to_rear_axle_m() * f_front + v.cg_to_front_axle_m * f_rear) / v.wheelbase_m;
+    in.accel_z_mps2 = corner_weight_ * f_cg + (1.0 - corner_weight_) * imu.accel_mps2[2];
+    last_corner_used_utime_ = imu.utime;
+  }
+  in.pitch_rate_radps = imu.gyro_radps[1];
+  in.speed_mps = speed_.speed_mps();
+  in.long_accel_mps2 = paper_ ? 0.0 : speed_.accel_mps2();
+
+  BodyMotion m = paper_ ? paper_motion_.step(in) : complementary_.step(in);
+  if (!std::isfinite(m.heave_m) || !std::isfinite(m.pitch_rad)) {
+    // Cannot happen with finite inputs; if it ever does, restart rather than publish NaN.
+    paper_motion_ = PaperBodyMotion(config_.estimator);
+    complementary_ = ComplementaryBodyMotion(config_.estimator, config_.vehicle, dt);
+    settle_until_utime_ = imu.utime + static_cast<int64_t>(kSettleAfterGapS * 1e6);
+    m = {0.0, 0.0};
+  }
+  pitch_estimate_ = m.pitch_rad;
+
+  BodyState b;
+  b.utime = imu.utime;
+  b.heave_m = m.heave_m;
+  b.pitch_rad = m.pitch_rad;
+  b.distance_m = speed_.distance_m();
+  b.speed_mps = speed_.speed_mps();
+  b.stopped = speed_.stopped();
+  b.valid = speed_.initialised() && imu.utime >= settle_until_utime_;
+  history_.push(b);
+}
+
+InputResult Estimator::add_speed(const SpeedSample& s) {
+  if (!s.valid || !std::isfinite(s.speed_mps) || s.speed_mps < 0.0 || s.speed_mps > 120.0) return InputResult::kInvalid;
+  if (!monotonic(s.utime, &last_speed_utime_, &speed_backwards_)) return InputResult::kRejected;
+  if (newest_utime_ != INT64_MIN &&
+      s.utime < newest_utime_ - static_cast<int64_t>(config_.estimator.reorder_window_s * 1e6))
+    return InputResult::kLate;
+  if (have_pending_imu_) flush_pending_imu();
+  if (!speed_.add_gps(s.utime, s.speed_mps)) return InputResult::kLate;
+  last_gps_utime_ = s.utime;
+  return InputResult::kAccepted;
+}
+
+InputResult Estimator::add_laser(const LaserSample& s, ProfilePoint* out) {
+  *out = ProfilePoint{};
+  out->utime = s.utime;
+  out->laser_index = s.laser_index;
+  if (s.laser_index < 0 || s.laser_index >= static_cast<int>(mounts_.size())) return InputResult::kInvalid;
+  const size_t li = static_cast<size_t>(s.laser_index);
+  const LaserParams& lp = config_.lasers[li];
+  if (!monotonic(s.utime, &last_laser_utime_[li], &laser_backwards_[li])) return InputResult::kRejected;
+  newest_utime_ = std::max(newest_utime_, s.utime);
+  if (!s.valid || !std::isfinite(s.distance_m) || s.distance_m < lp.range_min_m || s.distance_m > lp.range_max_m) {
+    map_.break_line(s.laser_index);
+    return InputResult::kInvalid;
+  }
+  if (s.utime < newest_utime_ - static_cast<int64_t>(config_.estimator.reorder_window_s * 1e6)) {
+    map_.break_line(s.laser_index);
+    return InputResult::kLate;
+  }
+  if (have_pending_imu_ && pending_imu_.utime <= s.utime) flush_pending_imu();
+  const LaserMount& m = mounts_[li];
+  out->raw_height_m = raw_height_m(m, s.distance_m);
+  // The laser's clock relative to the IMU's (a calibration result).
+  const int64_t t = s.utime + static_cast<int64_t>(std::llround(config_.sensors.laser_time_offset_s * 1e6));
+  BodyState b;
+  if (!history_.interpolate(t, 2 * period_us_, &b)) {
+    map_.break_line(s.laser_index);
+    return InputResult::kAccepted;  // accepted, but no body state for it: the point is invalid
+  }
+  const RoadPoint p = paper_ ? road_point_paper(m, s.distance_m, b.heave_m, b.pitch_rad)
+                             : road_point_exact(m, config_.vehicle.cg_height_m, config_.vehicle.cg_to_front_axle_m,
+                                                s.distance_m, b.heave_m, b.pitch_rad);
+  out->body_heave_m = b.heave_m;
+  out->body_pitch_rad = b.pitch_rad;
+  out->height_m = p.height_m;
+  out->distance_m = b.distance_m + p.footprint_ahead_of_axle_m;
+  out->valid = b.valid && !b.stopped && std::isfinite(p.height_m) && std::isfinite(out->distance_m);
+  if (out->valid) {
+    map_.add(s.laser_index, out->distance_m, out->height_m);
+    last_laser_ok_utime_ = s.utime;
+  } else {
+    map_.break_line(s.laser_index);
+  }
+  return InputResult::kAccepted;
+}
+
+const Preview& Estimator::preview() {
+  const bool have = !history_.empty();
+  const BodyState& b = have ? history_.newest() : BodyState{};
+  preview_.utime = b.utime;
+  preview_.front_axle_distance_m = b.distance_m;
+  preview_.speed_mps = b.speed_mps;
+  for (size_t i = 0; i < preview_.height_m.size(); ++i) {
+    double h = 0.0;
+    const bool ok = have && b.valid && map_.height_at(b.distance_m + static_cast<double>(i) * preview_.spacing_m, &h);
+    preview_.height_m[i] = ok ? h : 0.0;
+    preview_.valid[i] = ok ? 1 : 0;
+  }
+  return preview_;
+}
+
+bool Estimator::body_state_at(int64_t utime, BodyState* out) const {
+  return history_.interpolate(utime, 2 * period_us_, out);
+}
+
+int32_t Estimator::fault_flags(int64_t now) const {
+  const int64_t timeout = static_cast<int64_t>(config_.estimator.sensor_timeout_s * 1e6);
+  int32_t f = 0;
+  if (last_inertial_utime_ == INT64_MIN || now - last_inertial_utime_ > timeout) f |= faults::kNoImu;
+  // GPS comes at 5 Hz with latency: allow two periods plus the latency.
+  const int64_t gps_timeout = static_cast<int64_t>((2.0 / config_.sensors.speed_rate_hz + config_.sensors.speed_latency_s) * 1e6) + timeout;
+  if (last_gps_utime_ == INT64_MIN || now - last_gps_utime_ > gps_timeout) f |= faults::kNoSpeed;
+  if (last_laser_ok_utime_ == INT64_MIN || now - last_laser_ok_utime_ > timeout) f |= faults::kNoLaser;
+  if (!paper_ && (last_corner_used_utime_ == INT64_MIN || now - last_corner_used_utime_ > timeout)) f |= faults::kNoCornerAccel;
+  if (now < settle_until_utime_) f |= faults::kInertialGap;
+  if (clock_reset_utime_ != INT64_MIN && now - clock_reset_utime_ < 5'000'000) f |= faults::kClockReset;
+  if (speed_.stopped() && speed_.initialised()) f |= faults::kStopped;
+  return f;
+}
+
+}  // namespace roadprofile

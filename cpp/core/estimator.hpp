@@ -1,0 +1,111 @@
+// The estimator core: a streaming, allocation-free (after construction) road-profile estimator.
+// Feed every sample as it comes (any order across sensors; each sensor's own samples in time
+// order); get a ProfilePoint per laser sample and a preview on demand. No I/O, no LCM: the process,
+// the calibration tool and the Python module all run this same code.
+//
+// Per laser sample (utime t, distance d):
+//   body state at t  <- interpolated from the inertial-rate history (heave, pitch, distance)
+//   road point       <- road_point_exact (default) or road_point_paper (mode paper)
+//   distance_m       = front-axle distance s(t) + footprint ahead of the front axle
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/beam_geometry.hpp"
+#include "core/body_history.hpp"
+#include "core/body_motion.hpp"
+#include "core/params.hpp"
+#include "core/preview_map.hpp"
+#include "core/samples.hpp"
+#include "core/speed_estimator.hpp"
+
+namespace roadprofile {
+
+// What became of one input sample (the process counts these per channel).
+enum class InputResult {
+  kAccepted,
+  kInvalid,    // flagged invalid by the sensor, non-finite, or out of range
+  kRejected,   // time going backwards or a duplicate
+  kLate,       // older than what the estimator can still use
+};
+
+// Fault bits of estimator_status_t.fault_flags.
+namespace faults {
+constexpr int32_t kNoImu = 1 << 0;
+constexpr int32_t kNoSpeed = 1 << 1;
+constexpr int32_t kNoLaser = 1 << 2;
+constexpr int32_t kNoCornerAccel = 1 << 3;   // degraded: IMU-only heave
+constexpr int32_t kInertialGap = 1 << 4;     // filters restarted after a gap, settling
+constexpr int32_t kClockReset = 1 << 5;      // time went backwards for good: restarted
+constexpr int32_t kStopped = 1 << 6;
+}  // namespace faults
+
+struct Preview {
+  int64_t utime = 0;
+  double front_axle_distance_m = 0.0;
+  double speed_mps = 0.0;
+  double spacing_m = 0.01;
+  std::vector<double> height_m;  // preallocated, size fixed by the config
+  std::vector<uint8_t> valid;
+};
+
+class Estimator {
+ public:
+  explicit Estimator(const SystemConfig& config);
+
+  InputResult add_imu(const ImuSample& s);
+  InputResult add_corner_accel(const CornerAccelSample& s);
+  InputResult add_speed(const SpeedSample& s);
+  // Always fills *out (valid = false when the point cannot be estimated).
+  InputResult add_laser(const LaserSample& s, ProfilePoint* out);
+
+  // The preview at the newest body state. Returns a reference to an internal, preallocated buffer.
+  const Preview& preview();
+
+  int32_t fault_flags(int64_t now_utime) const;
+  int64_t newest_utime() const { return newest_utime_; }
+  const SystemConfig& config() const { return config_; }
+  const std::vector<LaserMount>& mounts() const { return mounts_; }
+  // Body state at utime (for tools and tests); false outside the history.
+  bool body_state_at(int64_t utime, BodyState* out) const;
+  double gyro_bias_radps() const { return complementary_.gyro_bias_radps(); }
+
+ private:
+  void process_inertial(const ImuSample& imu, const CornerAccelSample* corner);
+  void flush_pending_imu();
+  void restart(int64_t utime);
+  bool monotonic(int64_t utime, int64_t* last, int* backwards_run);
+
+  SystemConfig config_;
+  bool paper_;
+  int64_t period_us_;
+  std::vector<LaserMount> mounts_;
+  double corner_weight_;  // weight of the corners' CG estimate against the IMU's (equal sensors)
+  SpeedEstimator speed_;
+  PaperBodyMotion paper_motion_;
+  ComplementaryBodyMotion complementary_;
+  BodyHistory history_;
+  PreviewMap map_;
+  Preview preview_;
+
+  bool have_pending_imu_ = false;
+  ImuSample pending_imu_;
+  bool have_corner_ = false;
+  CornerAccelSample corner_;
+  int64_t last_imu_utime_ = INT64_MIN, last_corner_utime_ = INT64_MIN, last_speed_utime_ = INT64_MIN;
+  std::vector<int64_t> last_laser_utime_;
+  int imu_backwards_ = 0, corner_backwards_ = 0, speed_backwards_ = 0;
+  std::vector<int> laser_backwards_;
+  int64_t last_inertial_utime_ = INT64_MIN;
+  int64_t settle_until_utime_ = INT64_MIN;
+  int64_t last_corner_used_utime_ = INT64_MIN;
+  int64_t last_laser_ok_utime_ = INT64_MIN;
+  int64_t last_gps_utime_ = INT64_MIN;
+  int64_t newest_utime_ = INT64_MIN;
+  int64_t clock_reset_utime_ = INT64_MIN;
+  double pitch_estimate_ = 0.0;
+};
+
+}  // namespace roadprofile

@@ -1,0 +1,56 @@
+#include "core/preview_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace roadprofile {
+
+namespace {
+constexpr double kMaxJoinGapM = 0.5;
+}
+
+PreviewMap::PreviewMap(double spacing_m, double span_m, int num_lasers)
+    : spacing_(spacing_m),
+      cells_(static_cast<size_t>(std::ceil(span_m / spacing_m)) + 1),
+      last_(static_cast<size_t>(num_lasers)) {}
+
+void PreviewMap::clear() {
+  for (Cell& c : cells_) c = Cell{};
+  for (Last& l : last_) l.have = false;
+}
+
+void PreviewMap::put(int64_t index, double h) {
+  const int64_t n = static_cast<int64_t>(cells_.size());
+  Cell& c = cells_[static_cast<size_t>(((index % n) + n) % n)];
+  if (c.index != index) c = Cell{index, 0.0, 0};  // a cell from a lap of the ring ago
+  c.sum += h;
+  c.count += 1;
+}
+
+void PreviewMap::add(int laser, double x, double h) {
+  Last& last = last_[static_cast<size_t>(laser)];
+  const int64_t k = static_cast<int64_t>(std::floor(x / spacing_));
+  if (last.have && std::abs(x - last.x) < kMaxJoinGapM && x != last.x) {
+    // Fill the cells strictly between the previous point and this one along the line.
+    const int64_t k0 = static_cast<int64_t>(std::floor(last.x / spacing_));
+    const int64_t step = k > k0 ? 1 : -1;
+    for (int64_t j = k0 + step; j != k; j += step) {
+      const double xc = (static_cast<double>(j) + 0.5) * spacing_;
+      const double f = std::clamp((xc - last.x) / (x - last.x), 0.0, 1.0);
+      put(j, last.h + f * (h - last.h));
+    }
+  }
+  put(k, h);
+  last = {true, x, h};
+}
+
+bool PreviewMap::height_at(double x, double* height_m) const {
+  const int64_t k = static_cast<int64_t>(std::floor(x / spacing_));
+  const int64_t n = static_cast<int64_t>(cells_.size());
+  const Cell& c = cells_[static_cast<size_t>(((k % n) + n) % n)];
+  if (c.index != k || c.count == 0) return false;
+  *height_m = c.sum / c.count;
+  return true;
+}
+
+}  // namespace roadprofile

@@ -1,0 +1,133 @@
+#include "estimator/estimator_node.hpp"
+
+#include <cmath>
+
+#include "roadprofile/estimator_status_t.hpp"
+
+namespace roadprofile {
+
+EstimatorNode::EstimatorNode(const SystemConfig& c, Publish publish)
+    : est_(c), publish_(std::move(publish)),
+      preview_period_us_(static_cast<int64_t>(std::llround(1e6 / c.estimator.preview_rate_hz))),
+      status_period_us_(static_cast<int64_t>(std::llround(1e6 / c.estimator.status_rate_hz))) {
+  const int64_t sensor_period = static_cast<int64_t>(std::llround(1e6 / c.sensors.rate_hz));
+  auto add = [&](const std::string& ch, Kind k, int laser, int64_t period) {
+    routes_[ch] = Route{k, counts_.size(), laser, period};
+    ChannelCounts cc;
+    cc.channel = ch;
+    counts_.push_back(cc);
+  };
+  add(c.sensors.imu_channel, Kind::kImu, -1, sensor_period);
+  add(c.sensors.corner_accel_channel, Kind::kCorner, -1, sensor_period);
+  add(c.sensors.speed_channel, Kind::kSpeed, -1, static_cast<int64_t>(std::llround(1e6 / c.sensors.speed_rate_hz)));
+  for (size_t i = 0; i < c.lasers.size(); ++i) add(c.lasers[i].channel, Kind::kLaser, static_cast<int>(i), sensor_period);
+  counts_at_last_status_.assign(counts_.size(), 0);
+  buf_.reserve(4096);
+}
+
+std::vector<std::string> EstimatorNode::input_channels() const {
+  std::vector<std::string> out;
+  for (const ChannelCounts& c : counts_) out.push_back(c.channel);
+  return out;
+}
+
+void EstimatorNode::count(const Route& r, InputResult result, int64_t utime) {
+  ChannelCounts& c = counts_[r.counts_index];
+  switch (result) {
+    case InputResult::kAccepted:
+      // Samples missing between two accepted ones were lost on the way (bus, receive queue).
+      if (c.last_utime > 0 && utime - c.last_utime > r.period_us * 3 / 2)
+        c.dropped_count += (utime - c.last_utime + r.period_us / 2) / r.period_us - 1;
+      c.last_utime = utime;
+      break;
+    case InputResult::kInvalid: ++c.invalid_count; c.last_utime = std::max(c.last_utime, utime); break;
+    case InputResult::kRejected: ++c.rejected_count; break;
+    case InputResult::kLate: ++c.dropped_count; break;
+  }
+}
+
+void EstimatorNode::on_message(const std::string& channel, const void* data, int size) {
+  const auto it = routes_.find(channel);
+  if (it == routes_.end()) return;
+  const Route& r = it->second;
+  ChannelCounts& c = counts_[r.counts_index];
+  ++c.message_count;
+  switch (r.kind) {
+    case Kind::kImu: {
+      ImuSample s;
+      if (!decode_imu(data, size, &s)) { ++c.rejected_count; return; }
+      count(r, est_.add_imu(s), s.utime);
+      break;
+    }
+    case Kind::kCorner: {
+      CornerAccelSample s;
+      if (!decode_corner_accel(data, size, &s)) { ++c.rejected_count; return; }
+      count(r, est_.add_corner_accel(s), s.utime);
+      break;
+    }
+    case Kind::kSpeed: {
+      SpeedSample s;
+      if (!decode_speed(data, size, &s)) { ++c.rejected_count; return; }
+      count(r, est_.add_speed(s), s.utime);
+      break;
+    }
+    case Kind::kLaser: {
+      LaserSample s;
+      if (!decode_laser(data, size, r.laser_index, &s)) { ++c.rejected_count; return; }
+      const InputResult res = est_.add_laser(s, &point_);
+      count(r, res, s.utime);
+      if (res == InputResult::kAccepted || res == InputResult::kInvalid) {
+        encode_profile(point_, est_.config().lasers[static_cast<size_t>(r.laser_index)].sensor_id, &buf_);
+        publish_(est_.config().estimator.profile_channel, buf_);
+        ++profiles_published_;
+      }
+      break;
+    }
+  }
+  // The preview runs on data time: every preview period of newest utime.
+  const int64_t now = est_.newest_utime();
+  if (now == INT64_MIN) return;
+  if (next_preview_utime_ == INT64_MIN || now - next_preview_utime_ > 10 * preview_period_us_ ||
+      now < next_preview_utime_ - 10 * preview_period_us_)
+    next_preview_utime_ = now;  // start, or the clock jumped
+  if (now >= next_preview_utime_) {
+    encode_preview(est_.preview(), &buf_);
+    publish_(est_.config().estimator.preview_channel, buf_);
+    next_preview_utime_ += preview_period_us_;
+  }
+}
+
+void EstimatorNode::on_clock(int64_t arrival_utime) {
+  if (next_status_utime_ == INT64_MIN || arrival_utime < last_status_utime_) {
+    next_status_utime_ = arrival_utime + status_period_us_;
+    last_status_utime_ = arrival_utime;
+    return;
+  }
+  if (arrival_utime >= next_status_utime_) {
+    publish_status(arrival_utime);
+    next_status_utime_ = std::max(next_status_utime_ + status_period_us_, arrival_utime);
+  }
+}
+
+void EstimatorNode::publish_status(int64_t arrival_utime) {
+  const double period_s = std::max(1e-3, (arrival_utime - last_status_utime_) * 1e-6);
+  int64_t received = 0;
+  for (size_t i = 0; i < counts_.size(); ++i) {
+    received += counts_[i].message_count - counts_at_last_status_[i];
+    counts_[i].rate_hz = (counts_[i].message_count - counts_at_last_status_[i]) / period_s;
+    counts_at_last_status_[i] = counts_[i].message_count;
+  }
+  last_status_utime_ = arrival_utime;
+  const int64_t data_now = est_.newest_utime() == INT64_MIN ? arrival_utime : est_.newest_utime();
+  int32_t f = est_.fault_flags(data_now);
+  // Nothing arrived for a whole status period: the data clock stands still, so say it here.
+  if (received == 0) f |= faults::kNoImu | faults::kNoSpeed | faults::kNoLaser;
+  int8_t state = estimator_status_t::STATE_OK;
+  if (counts_[0].last_utime == 0) state = estimator_status_t::STATE_STARTING;
+  else if (f & ~faults::kStopped) state = estimator_status_t::STATE_DEGRADED;
+  else if (f & faults::kStopped) state = estimator_status_t::STATE_STOPPED;
+  encode_status(data_now, state, to_string(est_.config().estimator.mode), f, counts_, &buf_);
+  publish_(est_.config().estimator.status_channel, buf_);
+}
+
+}  // namespace roadprofile

@@ -1,0 +1,53 @@
+// The estimator process's logic without its I/O: routes each raw message of a channel to the core,
+// counts per channel what was received, dropped, invalid and rejected, and hands the outputs
+// (ROAD_PROFILE, ROAD_PREVIEW, ESTIMATOR_STATUS) to a publish callback. Live mode and replay both
+// drive this same class, so they give the same numbers.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "core/estimator.hpp"
+#include "estimator/message_codec.hpp"
+
+namespace roadprofile {
+
+class EstimatorNode {
+ public:
+  using Publish = std::function<void(const std::string& channel, const std::vector<uint8_t>& data)>;
+  EstimatorNode(const SystemConfig& config, Publish publish);
+
+  // One message as received. Never throws; bad bytes are counted as rejected.
+  void on_message(const std::string& channel, const void* data, int size);
+  // Called with the arrival clock (wall clock live, log timestamps in replay): publishes the
+  // status when due.
+  void on_clock(int64_t arrival_utime);
+  // The input channels to subscribe to.
+  std::vector<std::string> input_channels() const;
+  const std::vector<ChannelCounts>& counts() const { return counts_; }
+  int64_t profiles_published() const { return profiles_published_; }
+
+ private:
+  enum class Kind { kImu, kCorner, kSpeed, kLaser };
+  struct Route { Kind kind; size_t counts_index; int laser_index; int64_t period_us; };
+  void count(const Route& r, InputResult result, int64_t utime);
+  void publish_status(int64_t arrival_utime);
+
+  Estimator est_;
+  Publish publish_;
+  std::unordered_map<std::string, Route> routes_;
+  std::vector<ChannelCounts> counts_;
+  std::vector<int64_t> counts_at_last_status_;
+  std::vector<uint8_t> buf_;
+  ProfilePoint point_;
+  int64_t next_preview_utime_ = INT64_MIN;
+  int64_t preview_period_us_;
+  int64_t next_status_utime_ = INT64_MIN;
+  int64_t last_status_utime_ = INT64_MIN;
+  int64_t status_period_us_;
+  int64_t profiles_published_ = 0;
+};
+
+}  // namespace roadprofile

@@ -1,0 +1,193 @@
+// roadprofile-estimator: the in-car process. Live on LCM, or replaying a log as fast as possible.
+#include <lcm/lcm-cpp.hpp>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <string>
+
+#include "config/config_loader.hpp"
+#include "estimator/estimator_node.hpp"
+
+using namespace roadprofile;
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop = true; }
+
+const char* kUsage = R"(usage: roadprofile-estimator [options]
+
+Estimates the road profile from laser height sensors, IMU, corner accelerometers and GPS speed.
+
+Live (default): subscribes to the sensor channels of the config on LCM and publishes ROAD_PROFILE
+(every laser sample), ROAD_PREVIEW (estimator.preview_rate_hz) and ESTIMATOR_STATUS (1 Hz).
+Replay: processes a log as fast as possible and writes a new log with the input channels copied
+through and the outputs added.
+
+options:
+  --config FILE        YAML config (default: config/paper_halfcar.yaml of this checkout)
+  --mode MODE          override estimator.mode: complementary (default) or paper
+  --lcm-url URL        LCM URL (default: estimator.lcm_url, udpm on loopback with ttl=0)
+  --queue N            receive queue capacity per channel (default 2000 messages = 10 s at 200 Hz)
+  --replay IN.lcmlog   replay this log instead of running live
+  --output OUT.lcmlog  where replay writes (required with --replay; never the input)
+  --quiet              no progress or summary on stderr
+  --help               this text
+)";
+
+std::string default_config() {
+  char exe[4096];
+  const ssize_t n = readlink("/proc/self/exe", exe, sizeof(exe) - 1);
+  if (n > 0) {
+    exe[n] = 0;
+    std::string p(exe);
+    // build/bin/roadprofile-estimator -> <checkout>/config/paper_halfcar.yaml
+    for (int up = 0; up < 3; ++up) p = p.substr(0, p.rfind('/'));
+    const std::string c = p + "/config/paper_halfcar.yaml";
+    struct stat st;
+    if (stat(c.c_str(), &st) == 0) return c;
+  }
+  // Built from this checkout: its config.
+  return std::string(RP_SOURCE_DIR) + "/config/paper_halfcar.yaml";
+}
+
+int64_t now_utime() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+bool same_file(const std::string& a, const std::string& b) {
+  struct stat sa, sb;
+  return stat(a.c_str(), &sa) == 0 && stat(b.c_str(), &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
+int replay(const SystemConfig& config, const std::string& in_path, const std::string& out_path, bool quiet) {
+  if (out_path.empty()) { std::cerr << "roadprofile-estimator: --replay needs --output OUT.lcmlog\n"; return 2; }
+  if (in_path == out_path || same_file(in_path, out_path)) {
+    std::cerr << "roadprofile-estimator: --output must not be the input log (it would be overwritten)\n";
+    return 2;
+  }
+  FILE* probe = std::fopen(in_path.c_str(), "rb");
+  if (!probe) { std::cerr << "roadprofile-estimator: cannot open " << in_path << ": " << std::strerror(errno) << "\n"; return 2; }
+  std::fseek(probe, 0, SEEK_END);
+  const long file_size = std::ftell(probe);
+  std::fclose(probe);
+  lcm::LogFile in(in_path, "r");
+  if (!in.good()) { std::cerr << "roadprofile-estimator: cannot read " << in_path << " as an LCM log\n"; return 2; }
+  lcm::LogFile out(out_path, "w");
+  if (!out.good()) { std::cerr << "roadprofile-estimator: cannot write " << out_path << "\n"; return 2; }
+
+  int64_t ts = 0;
+  int64_t n_in = 0, n_out = 0;
+  lcm::LogEvent oev;
+  EstimatorNode node(config, [&](const std::string& ch, const std::vector<uint8_t>& data) {
+    oev.timestamp = ts;
+    oev.channel = ch;
+    oev.datalen = static_cast<int32_t>(data.size());
+    oev.data = const_cast<uint8_t*>(data.data());
+    out.writeEvent(&oev);
+    ++n_out;
+  });
+  const auto t0 = std::chrono::steady_clock::now();
+  long next_report = file_size / 10;
+  while (const lcm::LogEvent* ev = in.readNextEvent()) {
+    ts = ev->timestamp;
+    out.writeEvent(const_cast<lcm::LogEvent*>(ev));  // inputs copied through
+    node.on_message(ev->channel, ev->data, ev->datalen);
+    node.on_clock(ts);
+    ++n_in;
+    if (!quiet && file_size > 50'000'000 && std::ftell(in.getFilePtr()) > next_report) {
+      std::fprintf(stderr, "  %3ld %%\n", 100 * std::ftell(in.getFilePtr()) / file_size);
+      next_report += file_size / 10;
+    }
+  }
+  const long end = std::ftell(in.getFilePtr());
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (end < file_size) {
+    std::fprintf(stderr, "roadprofile-estimator: warning: %s is damaged or truncated at byte %ld of %ld; "
+                 "processed the %lld events before it\n", in_path.c_str(), end, file_size, static_cast<long long>(n_in));
+  }
+  if (!quiet)
+    std::fprintf(stderr, "roadprofile-estimator: replayed %lld events in %.2f s (%.0f events/s), wrote %lld outputs to %s\n",
+                 static_cast<long long>(n_in), secs, n_in / std::max(secs, 1e-9), static_cast<long long>(n_out),
+                 out_path.c_str());
+  return 0;
+}
+
+int live(const SystemConfig& config, const std::string& url, int queue, bool quiet) {
+  lcm::LCM lc(url);
+  if (!lc.good()) {
+    std::cerr << "roadprofile-estimator: cannot open LCM at " << url
+              << " (for udpm on loopback, multicast needs a route: ip route add 224.0.0.0/4 dev lo)\n";
+    return 1;
+  }
+  EstimatorNode node(config, [&](const std::string& ch, const std::vector<uint8_t>& data) {
+    lc.publish(ch, data.data(), static_cast<unsigned>(data.size()));
+  });
+  struct Handler {
+    EstimatorNode* node;
+    void on(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+      node->on_message(channel, rbuf->data, static_cast<int>(rbuf->data_size));
+    }
+  } h{&node};
+  for (const std::string& ch : node.input_channels()) {
+    lcm::Subscription* sub = lc.subscribe(ch, &Handler::on, &h);
+    // LCM's default queue of 30 drops new messages silently when full; losses show up as gaps in
+    // utime and are counted as dropped in ESTIMATOR_STATUS.
+    sub->setQueueCapacity(queue);
+  }
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  if (!quiet) std::fprintf(stderr, "roadprofile-estimator: live on %s, mode %s\n", url.c_str(), to_string(config.estimator.mode).c_str());
+  while (!g_stop) {
+    lc.handleTimeout(50);
+    node.on_clock(now_utime());
+  }
+  if (!quiet) std::fprintf(stderr, "roadprofile-estimator: stopped after %lld profile points\n",
+                           static_cast<long long>(node.profiles_published()));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string config_path, mode, url, replay_in, replay_out;
+  int queue = 2000;
+  bool quiet = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](const char* name) -> std::string {
+      if (i + 1 >= argc) { std::cerr << "roadprofile-estimator: " << name << " needs a value\n" << kUsage; std::exit(2); }
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") { std::cout << kUsage; return 0; }
+    else if (a == "--config") config_path = value("--config");
+    else if (a == "--mode") mode = value("--mode");
+    else if (a == "--lcm-url") url = value("--lcm-url");
+    else if (a == "--queue") queue = std::atoi(value("--queue").c_str());
+    else if (a == "--replay") replay_in = value("--replay");
+    else if (a == "--output") replay_out = value("--output");
+    else if (a == "--quiet") quiet = true;
+    else { std::cerr << "roadprofile-estimator: unknown option " << a << "\n" << kUsage; return 2; }
+  }
+  SystemConfig config;
+  try {
+    config = load_config(config_path.empty() ? default_config() : config_path);
+  } catch (const ConfigError& e) {
+    std::cerr << "roadprofile-estimator: " << e.what() << "\n";
+    return 2;
+  }
+  if (!mode.empty() && !parse_estimator_mode(mode, &config.estimator.mode)) {
+    std::cerr << "roadprofile-estimator: --mode must be complementary or paper, got '" << mode << "'\n";
+    return 2;
+  }
+  if (queue < 1) { std::cerr << "roadprofile-estimator: --queue must be positive\n"; return 2; }
+  if (!replay_in.empty()) return replay(config, replay_in, replay_out, quiet);
+  return live(config, url.empty() ? config.estimator.lcm_url : url, queue, quiet);
+}

@@ -1,0 +1,112 @@
+#include "estimator/message_codec.hpp"
+
+#include "roadprofile/corner_accel_t.hpp"
+#include "roadprofile/estimator_status_t.hpp"
+#include "roadprofile/imu_t.hpp"
+#include "roadprofile/laser_height_t.hpp"
+#include "roadprofile/road_preview_t.hpp"
+#include "roadprofile/road_profile_t.hpp"
+#include "roadprofile/vehicle_speed_t.hpp"
+
+namespace roadprofile {
+
+namespace {
+template <typename T>
+bool decode_exact(const void* data, int size, T* msg) {
+  if (size < 8) return false;
+  int64_t fp = 0;
+  for (int i = 0; i < 8; ++i) fp = (fp << 8) | static_cast<const uint8_t*>(data)[i];
+  if (fp != T::getHash()) return false;  // another type on this channel
+  return msg->decode(data, 0, size) == size;
+}
+
+template <typename T>
+void encode_into(const T& msg, std::vector<uint8_t>* buf) {
+  buf->resize(static_cast<size_t>(msg.getEncodedSize()));
+  msg.encode(buf->data(), 0, static_cast<int>(buf->size()));
+}
+}  // namespace
+
+bool decode_imu(const void* data, int size, ImuSample* out) {
+  imu_t m;
+  if (!decode_exact(data, size, &m)) return false;
+  out->utime = m.utime;
+  for (int i = 0; i < 3; ++i) { out->accel_mps2[i] = m.accel_mps2[i]; out->gyro_radps[i] = m.gyro_radps[i]; }
+  return true;
+}
+
+bool decode_corner_accel(const void* data, int size, CornerAccelSample* out) {
+  corner_accel_t m;
+  if (!decode_exact(data, size, &m)) return false;
+  out->utime = m.utime;
+  for (int i = 0; i < 4; ++i) { out->body_mps2[i] = m.body_mps2[i]; out->wheel_mps2[i] = m.wheel_mps2[i]; }
+  return true;
+}
+
+bool decode_speed(const void* data, int size, SpeedSample* out) {
+  vehicle_speed_t m;
+  if (!decode_exact(data, size, &m)) return false;
+  out->utime = m.utime;
+  out->speed_mps = m.speed_mps;
+  out->valid = m.valid;
+  return true;
+}
+
+bool decode_laser(const void* data, int size, int laser_index, LaserSample* out) {
+  laser_height_t m;
+  if (!decode_exact(data, size, &m)) return false;
+  out->utime = m.utime;
+  out->laser_index = laser_index;
+  out->distance_m = m.distance_m;
+  out->valid = m.valid;
+  return true;
+}
+
+void encode_profile(const ProfilePoint& p, const std::string& sensor_id, std::vector<uint8_t>* buf) {
+  road_profile_t m;
+  m.utime = p.utime;
+  m.sensor_id = sensor_id;
+  m.distance_m = p.distance_m;
+  m.height_m = p.height_m;
+  m.raw_height_m = p.raw_height_m;
+  m.body_heave_m = p.body_heave_m;
+  m.body_pitch_rad = p.body_pitch_rad;
+  m.valid = p.valid;
+  encode_into(m, buf);
+}
+
+void encode_preview(const Preview& p, std::vector<uint8_t>* buf) {
+  road_preview_t m;
+  m.utime = p.utime;
+  m.front_axle_distance_m = p.front_axle_distance_m;
+  m.speed_mps = p.speed_mps;
+  m.spacing_m = p.spacing_m;
+  m.num_points = static_cast<int32_t>(p.height_m.size());
+  m.height_m = p.height_m;
+  m.valid.assign(p.valid.begin(), p.valid.end());
+  encode_into(m, buf);
+}
+
+void encode_status(int64_t utime, int8_t state, const std::string& mode, int32_t fault_flags,
+                   const std::vector<ChannelCounts>& channels, std::vector<uint8_t>* buf) {
+  estimator_status_t m;
+  m.utime = utime;
+  m.state = state;
+  m.mode = mode;
+  m.fault_flags = fault_flags;
+  m.num_channels = static_cast<int32_t>(channels.size());
+  for (const ChannelCounts& c : channels) {
+    channel_status_t s;
+    s.channel = c.channel;
+    s.message_count = c.message_count;
+    s.rate_hz = c.rate_hz;
+    s.dropped_count = c.dropped_count;
+    s.invalid_count = c.invalid_count;
+    s.rejected_count = c.rejected_count;
+    s.last_utime = c.last_utime;
+    m.channels.push_back(s);
+  }
+  encode_into(m, buf);
+}
+
+}  // namespace roadprofile

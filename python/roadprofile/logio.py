@@ -1,0 +1,84 @@
+"""Reading roadprofile logs into arrays, tolerating damage: a truncated or corrupt log is read up
+to the damage, and where it starts is reported."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from roadprofile.lcm_util import DecodeError, decode_any
+
+
+class LogError(ValueError):
+    """A file that is not an LCM log, or has none of the needed channels."""
+
+
+@dataclass
+class LogContents:
+    path: str
+    messages: dict = field(default_factory=dict)   # channel -> list of decoded messages
+    arrival: dict = field(default_factory=dict)    # channel -> list of event timestamps (us)
+    undecodable: dict = field(default_factory=dict)  # channel -> count
+    damaged_at_byte: int | None = None             # where reading stopped early, if it did
+    size_bytes: int = 0
+
+    def channel(self, name):
+        return self.messages.get(name, [])
+
+
+def read_log(path: str, channels: set[str] | None = None) -> LogContents:
+    import lcm
+    if not os.path.exists(path):
+        raise LogError(f"{path}: no such file")
+    out = LogContents(path, size_bytes=os.path.getsize(path))
+    with open(path, "rb") as f:
+        head = f.read(4)
+    if head != b"\xed\xa1\xda\x01":
+        raise LogError(f"{path}: not an LCM log (it does not start with the LCM event sync word)")
+    log = lcm.EventLog(path, "r")
+    try:
+        while True:
+            try:
+                ev = log.read_next_event()
+            except (OSError, ValueError, RuntimeError):
+                out.damaged_at_byte = log.tell()
+                break
+            if ev is None:
+                break
+            if channels is not None and ev.channel not in channels:
+                continue
+            try:
+                m = decode_any(ev.data)
+            except DecodeError:
+                out.undecodable[ev.channel] = out.undecodable.get(ev.channel, 0) + 1
+                continue
+            out.messages.setdefault(ev.channel, []).append(m)
+            out.arrival.setdefault(ev.channel, []).append(ev.timestamp)
+    finally:
+        pos = log.tell()
+        log.close()
+    if out.damaged_at_byte is None and pos < out.size_bytes:
+        out.damaged_at_byte = pos
+    return out
+
+
+def profile_arrays(msgs, sensor_id: str) -> dict:
+    sel = [m for m in msgs if m.sensor_id == sensor_id]
+    f = lambda name, dt=float: np.array([getattr(m, name) for m in sel], dtype=dt)  # noqa: E731
+    return dict(utime=f("utime", np.int64), distance_m=f("distance_m"), height_m=f("height_m"),
+                raw_height_m=f("raw_height_m"), heave_m=f("body_heave_m"), pitch_rad=f("body_pitch_rad"),
+                valid=f("valid", bool))
+
+
+def truth_arrays(msgs, sensor_id: str) -> dict:
+    if not msgs:
+        return {}
+    idx = [l.sensor_id for l in msgs[0].lasers].index(sensor_id)
+    return dict(utime=np.array([m.utime for m in msgs], np.int64),
+                front_axle_distance_m=np.array([m.front_axle_distance_m for m in msgs]),
+                heave_m=np.array([m.body_heave_m for m in msgs]),
+                pitch_rad=np.array([m.body_pitch_rad for m in msgs]),
+                footprint_distance_m=np.array([m.lasers[idx].footprint_distance_m for m in msgs]),
+                road_height_m=np.array([m.lasers[idx].road_height_m for m in msgs]))
