@@ -4,7 +4,7 @@ add_library(rp_core STATIC
   core/signal_filters.cpp
   core/beam_geometry.cpp
   core/speed_estimator.cpp
-  core/pitch_load_model.cpp
+  core/suspension_model.cpp
   core/body_motion.cpp
   core/body_history.cpp
   core/preview_map.cpp

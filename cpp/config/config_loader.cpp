@@ -150,7 +150,10 @@ void read_estimator(MapReader r, EstimatorParams* e) {
   r.read("heave_highpass_min_hz", &e->heave_highpass_min_hz);
   r.read("heave_highpass_max_hz", &e->heave_highpass_max_hz);
   r.read("pitch_reference_time_constant_s", &e->pitch_reference_time_constant_s);
-  r.read("speed_fusion_time_constant_s", &e->speed_fusion_time_constant_s);
+  r.read("gps_speed_sigma_mps", &e->gps_speed_sigma_mps);
+  r.read("accel_noise_density_mps2_per_rthz", &e->accel_noise_density_mps2_per_rthz);
+  r.read("accel_bias_sigma_mps2", &e->accel_bias_sigma_mps2);
+  r.read("accel_bias_drift_mps2_per_rts", &e->accel_bias_drift_mps2_per_rts);
   r.read("min_speed_mps", &e->min_speed_mps);
   r.read("sensor_timeout_s", &e->sensor_timeout_s);
   r.read("preview_spacing_m", &e->preview_spacing_m);
@@ -254,7 +257,10 @@ std::string to_yaml(const SystemConfig& c, const std::string& extra_comment) {
     << "  heave_highpass_min_hz: " << e.heave_highpass_min_hz << "\n"
     << "  heave_highpass_max_hz: " << e.heave_highpass_max_hz << "\n"
     << "  pitch_reference_time_constant_s: " << e.pitch_reference_time_constant_s << "\n"
-    << "  speed_fusion_time_constant_s: " << e.speed_fusion_time_constant_s << "\n"
+    << "  gps_speed_sigma_mps: " << e.gps_speed_sigma_mps << "\n"
+    << "  accel_noise_density_mps2_per_rthz: " << e.accel_noise_density_mps2_per_rthz << "\n"
+    << "  accel_bias_sigma_mps2: " << e.accel_bias_sigma_mps2 << "\n"
+    << "  accel_bias_drift_mps2_per_rts: " << e.accel_bias_drift_mps2_per_rts << "\n"
     << "  min_speed_mps: " << e.min_speed_mps << "\n"
     << "  sensor_timeout_s: " << e.sensor_timeout_s << "\n"
     << "  preview_spacing_m: " << e.preview_spacing_m << "\n"

@@ -24,14 +24,35 @@ BodyMotion PaperBodyMotion::step(const InertialInput& in) {
 
 ComplementaryBodyMotion::ComplementaryBodyMotion(const EstimatorParams& p, const VehicleParams& v,
                                                  double nominal_dt_s)
-    : p_(p), load_(v, nominal_dt_s) {}
+    : p_(p), model_(v, nominal_dt_s) {}
 
 BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
-  load_.step(in.long_accel_mps2, in.dt_s);
-  const double ref = load_.pitch_rad();
-  if (!started_) { pitch_ = ref; q_prev_ = in.pitch_rate_radps; started_ = true; }
   elapsed_s_ += in.dt_s;
   const double warm = std::exp(-elapsed_s_ / kWarmupTimeConstantS);  // 1 at start -> 0
+  const double fc_nominal = std::clamp(std::max(in.speed_mps, 0.0) / p_.heave_highpass_wavelength_m,
+                                       p_.heave_highpass_min_hz, p_.heave_highpass_max_hz);
+  const double fc = fc_nominal + (kWarmupHeaveCornerHz - fc_nominal) * warm;
+  const double wc = 2.0 * M_PI * fc;
+  // Road under the wheels, its level removed by a first-order high-pass at kRoadLevelCornerRatio
+  // times the heave corner. Why: the heave estimate takes the model's low frequencies through
+  // 1 - s^3/(s+wc)^3, which peaks at 1.25 near wc; the model follows the road, which the lasers
+  // measured with that heave. Cutting the road above wc keeps that loop's gain below 0.63.
+  double rf = 0.0, rr = 0.0;
+  if (in.road_known) {
+    if (!have_level_) { road_level_m_ = in.road_front_m; have_level_ = true; }
+    road_level_m_ += (in.road_front_m - road_level_m_) * std::min(1.0, kRoadLevelCornerRatio * wc * in.dt_s);
+    rf = in.road_front_m - road_level_m_;
+    rr = in.road_rear_m - road_level_m_;
+  }
+  SuspensionModel::Input u;
+  const double drf = in.dt_s > 0 ? (rf - road_front_prev_) / in.dt_s : 0.0;
+  const double drr = in.dt_s > 0 ? (rr - road_rear_prev_) / in.dt_s : 0.0;
+  u << rf, started_ ? drf : 0.0, rr, started_ ? drr : 0.0, model_.moment_per_accel() * in.long_accel_mps2;
+  road_front_prev_ = rf;
+  road_rear_prev_ = rr;
+  model_.step(u, in.dt_s);
+  const double ref = model_.pitch_rad();
+  if (!started_) { pitch_ = ref; q_prev_ = in.pitch_rate_radps; started_ = true; }
   const double w = 1.0 / p_.pitch_reference_time_constant_s;
   const double w_now = w + (kWarmupPitchRateRadps - w) * warm;
   const double k1 = 2.0 * 0.7 * w_now, k2 = w_now * w_now;
@@ -41,13 +62,10 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   pitch_ += (0.5 * (q_prev_ + in.pitch_rate_radps) - bias_ + k1 * e) * in.dt_s;
   q_prev_ = in.pitch_rate_radps;
 
-  const double fc_nominal = std::clamp(std::max(in.speed_mps, 0.0) / p_.heave_highpass_wavelength_m,
-                                       p_.heave_highpass_min_hz, p_.heave_highpass_max_hz);
-  const double fc = fc_nominal + (kWarmupHeaveCornerHz - fc_nominal) * warm;
-  heave_.set_corner_radps(2.0 * M_PI * fc);
+  heave_.set_corner_radps(wc);
   const double c = std::cos(pitch_), s = std::sin(pitch_);
   const double a_z = c * in.accel_z_mps2 - s * in.accel_x_mps2 - kGravityMps2;
-  const double z = heave_.step(a_z, in.dt_s);
+  const double z = model_.heave_m() + heave_.step(a_z - model_.heave_accel_mps2(), in.dt_s);
   return {z, pitch_};
 }
 

@@ -2,7 +2,7 @@
 #pragma once
 
 #include "core/params.hpp"
-#include "core/pitch_load_model.hpp"
+#include "core/suspension_model.hpp"
 #include "core/signal_filters.hpp"
 
 namespace roadprofile {
@@ -16,6 +16,9 @@ struct InertialInput {
   double pitch_rate_radps = 0.0;
   double speed_mps = 0.0;
   double long_accel_mps2 = 0.0;   // longitudinal acceleration estimate (bias removed)
+  // Road under the wheels from the preview map (complementary mode), and whether it is known.
+  double road_front_m = 0.0, road_rear_m = 0.0;
+  bool road_known = false;
 };
 
 struct BodyMotion {
@@ -37,15 +40,17 @@ class PaperBodyMotion {
   bool started_ = false;
 };
 
-// Default mode.
-// Pitch: a PI complementary filter, theta' = q - b + k1 (theta_ref - theta), b' = -k2 (theta_ref -
-// theta), with theta_ref the half-car model's pitch under the measured longitudinal acceleration
-// (PitchLoadModel): high frequencies from the gyro, low frequencies from the load model, and the
-// gyro bias b estimated on the way.
-// Heave: the vertical acceleration in the path frame, a_z = cos(theta) f_z - sin(theta) f_x - g
-// (so gravity and braking do not leak in through pitch), double-integrated by a third-order
-// high-pass whose corner is scheduled on speed: f_c = v / wavelength, clamped, so it removes the
-// same road wavelengths at every speed and stays far below the body modes.
+// Default mode: complementary filters around the suspension model.
+// Model: SuspensionModel driven by the road under the wheels (the lasers' own profile, its slow
+// level removed so the road -> body -> road loop has no gain at DC) and the braking moment.
+// Pitch: a PI complementary filter, theta' = q - b + k1 (theta_m - theta), b' = -k2 (theta_m -
+// theta): high frequencies from the gyro, low frequencies from the model (which holds a steady
+// pitch under steady braking), and the gyro bias b estimated on the way.
+// Heave: z = z_m + HPDI(a_z - a_m): the model's heave plus the double-integrated, third-order
+// high-passed part of the measured vertical acceleration a_z = cos(theta) f_z - sin(theta) f_x - g
+// that the model did not predict (a_m: the model's heave acceleration). The high-pass corner is
+// scheduled on speed, f_c = v / wavelength, clamped, so that it cuts the same road wavelengths at
+// every speed; its phase error acts only on the model's error, not on the body motion.
 class ComplementaryBodyMotion {
  public:
   ComplementaryBodyMotion(const EstimatorParams& p, const VehicleParams& v, double nominal_dt_s);
@@ -55,7 +60,9 @@ class ComplementaryBodyMotion {
 
  private:
   EstimatorParams p_;
-  PitchLoadModel load_;
+  SuspensionModel model_;
+  double road_level_m_ = 0.0, road_front_prev_ = 0.0, road_rear_prev_ = 0.0;
+  bool have_level_ = false;
   HighPassDoubleIntegrator heave_;
   double pitch_ = 0.0, bias_ = 0.0, q_prev_ = 0.0;
   double elapsed_s_ = 0.0;
@@ -66,8 +73,10 @@ class ComplementaryBodyMotion {
 // noisy sample (as the accelerometer bias) and an unknown gyro bias. So the corners start at
 // kWarmupHeaveCornerHz and kWarmupPitchRateRadps and relax to their configured values with time
 // constant kWarmupTimeConstantS.
-constexpr double kWarmupTimeConstantS = 2.0;
+constexpr double kWarmupTimeConstantS = 0.5;
 constexpr double kWarmupHeaveCornerHz = 1.0;
 constexpr double kWarmupPitchRateRadps = 2.0;
+// Corner of the road-level high-pass on the model's road input, relative to the heave corner.
+constexpr double kRoadLevelCornerRatio = 3.0;
 
 }  // namespace roadprofile

@@ -17,6 +17,11 @@ bool finite4(const std::array<double, 4>& a) {
   return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]) && std::isfinite(a[3]);
 }
 
+SpeedNoise speed_noise(const EstimatorParams& e) {
+  return {e.gps_speed_sigma_mps, e.accel_noise_density_mps2_per_rthz, e.accel_bias_sigma_mps2,
+          e.accel_bias_drift_mps2_per_rts};
+}
+
 double max_footprint_ahead_m(const SystemConfig& c) {
   double m = 0.0;
   for (const LaserParams& l : c.lasers)
@@ -29,7 +34,7 @@ Estimator::Estimator(const SystemConfig& c)
     : config_(c),
       paper_(c.estimator.mode == EstimatorMode::kPaper),
       period_us_(static_cast<int64_t>(std::llround(1e6 / c.sensors.rate_hz))),
-      speed_(!paper_, c.estimator.speed_fusion_time_constant_s, c.estimator.min_speed_mps,
+      speed_(!paper_, speed_noise(c.estimator), c.estimator.min_speed_mps,
              std::max(1.0, 2.0 * c.estimator.reorder_window_s)),
       paper_motion_(c.estimator),
       complementary_(c.estimator, c.vehicle, 1.0 / c.sensors.rate_hz),
@@ -63,8 +68,8 @@ bool Estimator::monotonic(int64_t utime, int64_t* last, int* backwards_run) {
 }
 
 void Estimator::restart(int64_t utime) {
-  speed_ = SpeedEstimator(!paper_, config_.estimator.speed_fusion_time_constant_s,
-                          config_.estimator.min_speed_mps, std::max(1.0, 2.0 * config_.estimator.reorder_window_s));
+  speed_ = SpeedEstimator(!paper_, speed_noise(config_.estimator), config_.estimator.min_speed_mps,
+                          std::max(1.0, 2.0 * config_.estimator.reorder_window_s));
   paper_motion_ = PaperBodyMotion(config_.estimator);
   complementary_ = ComplementaryBodyMotion(config_.estimator, config_.vehicle, 1.0 / config_.sensors.rate_hz);
   history_.clear();
@@ -79,6 +84,7 @@ void Estimator::restart(int64_t utime) {
   newest_utime_ = utime;
   clock_reset_utime_ = utime;
   pitch_estimate_ = 0.0;
+  road_known_ = false;
 }
 
 InputResult Estimator::add_imu(const ImuSample& s) {
@@ -150,6 +156,16 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
   in.pitch_rate_radps = imu.gyro_radps[1];
   in.speed_mps = speed_.speed_mps();
   in.long_accel_mps2 = paper_ ? 0.0 : speed_.accel_mps2();
+  if (!paper_) {
+    // The road under each wheel, as the lasers measured it a moment before. Where a cell is
+    // missing (start-up, dropouts) the last value is held.
+    double h = 0.0;
+    if (map_.height_at(speed_.distance_m(), &h)) { road_front_m_ = h; if (!road_known_) road_rear_m_ = h; road_known_ = true; }
+    if (map_.height_at(speed_.distance_m() - config_.vehicle.wheelbase_m, &h)) road_rear_m_ = h;
+    in.road_front_m = road_front_m_;
+    in.road_rear_m = road_rear_m_;
+    in.road_known = road_known_;
+  }
 
   BodyMotion m = paper_ ? paper_motion_.step(in) : complementary_.step(in);
   if (!std::isfinite(m.heave_m) || !std::isfinite(m.pitch_rad)) {

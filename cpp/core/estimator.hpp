@@ -106,6 +106,8 @@ class Estimator {
   int64_t newest_utime_ = INT64_MIN;
   int64_t clock_reset_utime_ = INT64_MIN;
   double pitch_estimate_ = 0.0;
+  double road_front_m_ = 0.0, road_rear_m_ = 0.0;
+  bool road_known_ = false;
 };
 
 }  // namespace roadprofile

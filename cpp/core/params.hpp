@@ -65,7 +65,11 @@ struct EstimatorParams {
   double heave_highpass_min_hz = 0.01;
   double heave_highpass_max_hz = 0.05;
   double pitch_reference_time_constant_s = 3.0;
-  double speed_fusion_time_constant_s = 1.0;
+  // Speed Kalman filter: what the estimator assumes of its sensors.
+  double gps_speed_sigma_mps = 0.05;
+  double accel_noise_density_mps2_per_rthz = 0.01;
+  double accel_bias_sigma_mps2 = 0.1;
+  double accel_bias_drift_mps2_per_rts = 0.001;
   double min_speed_mps = 0.5;
   double sensor_timeout_s = 0.1;
   double preview_spacing_m = 0.01;

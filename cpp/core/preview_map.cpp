@@ -30,9 +30,9 @@ void PreviewMap::put(int64_t index, double h) {
 void PreviewMap::add(int laser, double x, double h) {
   Last& last = last_[static_cast<size_t>(laser)];
   const int64_t k = static_cast<int64_t>(std::floor(x / spacing_));
-  if (last.have && std::abs(x - last.x) < kMaxJoinGapM && x != last.x) {
+  const int64_t k0 = static_cast<int64_t>(std::floor(last.x / spacing_));
+  if (last.have && std::abs(x - last.x) < kMaxJoinGapM && k != k0) {
     // Fill the cells strictly between the previous point and this one along the line.
-    const int64_t k0 = static_cast<int64_t>(std::floor(last.x / spacing_));
     const int64_t step = k > k0 ? 1 : -1;
     for (int64_t j = k0 + step; j != k; j += step) {
       const double xc = (static_cast<double>(j) + 0.5) * spacing_;

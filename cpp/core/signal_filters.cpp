@@ -20,7 +20,7 @@ double LeakyIntegrator::step(double u_prev, double u, double dt_s) {
 
 void HighPassDoubleIntegrator::reset(double a0) {
   a_prev_ = a0;
-  lp_ = wc_ > 0 ? a0 / wc_ : 0.0;  // steady state of lp' = -wc lp + a
+  mean_ = a0;
   hp_prev_ = 0.0;
   v_ = z_ = 0.0;
   started_ = true;
@@ -28,9 +28,10 @@ void HighPassDoubleIntegrator::reset(double a0) {
 
 double HighPassDoubleIntegrator::step(double a, double dt_s) {
   if (!started_) reset(a);
-  // First-order high-pass s / (s + wc): hp = a - wc * lp, lp' = -wc lp + a.
-  lp_ = lag_step(lp_, wc_, a_prev_, a, dt_s);
-  const double hp = a - wc_ * lp_;
+  // First-order high-pass s / (s + wc): hp = a - m, m' = wc (a - m). Tracking the mean m (rather
+  // than an integral scaled by wc) keeps a constant input at zero output when wc changes.
+  mean_ = lag_step(mean_, wc_, wc_ * a_prev_, wc_ * a, dt_s);
+  const double hp = a - mean_;
   // Two leaky integrators 1 / (s + wc).
   const double v_prev = v_;
   v_ = lag_step(v_, wc_, hp_prev_, hp, dt_s);

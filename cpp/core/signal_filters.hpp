@@ -38,7 +38,7 @@ class HighPassDoubleIntegrator {
 
  private:
   double wc_ = 0.3;
-  double a_prev_ = 0.0, lp_ = 0.0;  // high-pass = a - wc * lowpass state
+  double a_prev_ = 0.0, mean_ = 0.0;  // high-pass = a - mean
   double hp_prev_ = 0.0;
   double v_ = 0.0, z_ = 0.0;
   bool started_ = false;

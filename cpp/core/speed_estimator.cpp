@@ -5,13 +5,21 @@
 
 namespace roadprofile {
 
-SpeedEstimator::SpeedEstimator(bool fused, double tau_s, double min_speed, double history_s)
-    : fused_(fused), min_speed_(min_speed) {
-  // Second-order complementary filter, critically damped-ish (zeta 0.7), natural 1/tau.
-  const double w = 1.0 / tau_s;
-  k1_ = 2.0 * 0.7 * w;
-  k2_ = w * w;
+namespace {
+constexpr double kGateSigmas = 5.0;  // innovation gate of the GPS update
+}
+
+SpeedEstimator::SpeedEstimator(bool fused, const SpeedNoise& noise, double min_speed, double history_s)
+    : fused_(fused), noise_(noise), min_speed_(min_speed) {
   hist_.resize(static_cast<size_t>(std::max(16.0, history_s * 400.0)));
+}
+
+double SpeedEstimator::speed_sigma_mps() const { return std::sqrt(std::max(0.0, pvv_)); }
+
+void SpeedEstimator::push() {
+  hist_[head_] = {t_, v_, pvv_, pvb_, pbb_};
+  head_ = (head_ + 1) % hist_.size();
+  count_ = std::min(count_ + 1, hist_.size());
 }
 
 void SpeedEstimator::propagate(int64_t utime, double accel_x) {
@@ -20,70 +28,94 @@ void SpeedEstimator::propagate(int64_t utime, double accel_x) {
   if (dt < 0) return;
   t_ = utime;
   if (!have_gps_) return;  // no speed yet: distance stays where it is
-  double v_prev = v_;
+  const double v_prev = v_;
   if (fused_) {
     a_ = accel_x - b_;
     v_ += a_ * dt;
+    // P = F P F^T + Q with F = [[1, -dt], [0, 1]].
+    const double qa = noise_.accel_noise_density_mps2_per_rthz * noise_.accel_noise_density_mps2_per_rthz;
+    const double qb = noise_.accel_bias_drift_mps2_per_rts * noise_.accel_bias_drift_mps2_per_rts;
+    pvv_ += -2.0 * dt * pvb_ + dt * dt * pbb_ + qa * dt;
+    pvb_ += -dt * pbb_;
+    pbb_ += qb * dt;
   } else {
     v_ = gps_hold_;
     a_ = 0.0;
   }
-  const bool stopped_now = std::max(v_, gps_hold_) < min_speed_;
-  stopped_ = stopped_now;
+  stopped_ = std::max(v_, gps_hold_) < min_speed_;
   if (!stopped_) s_ += 0.5 * (std::max(v_prev, 0.0) + std::max(v_, 0.0)) * dt;
-  hist_[head_] = {utime, v_};
-  head_ = (head_ + 1) % hist_.size();
-  count_ = std::min(count_ + 1, hist_.size());
+  push();
 }
 
-double SpeedEstimator::interpolate_v(int64_t utime, bool* ok) const {
-  *ok = false;
-  if (count_ == 0) return 0.0;
-  // Walk back from the newest entry.
+bool SpeedEstimator::entry_at(int64_t utime, Entry* out) const {
+  if (count_ == 0) return false;
   size_t i = (head_ + hist_.size() - 1) % hist_.size();
   const Entry* newer = &hist_[i];
-  if (utime >= newer->utime) { *ok = true; return newer->v; }
+  if (utime >= newer->utime) { *out = *newer; return true; }
   for (size_t n = 1; n < count_; ++n) {
     i = (i + hist_.size() - 1) % hist_.size();
     const Entry& older = hist_[i];
     if (older.utime <= utime) {
       const double f = double(utime - older.utime) / double(std::max<int64_t>(1, newer->utime - older.utime));
-      *ok = true;
-      return older.v + f * (newer->v - older.v);
+      *out = older;
+      out->v = older.v + f * (newer->v - older.v);
+      return true;
     }
     newer = &older;
   }
-  return 0.0;
+  return false;
 }
 
 bool SpeedEstimator::add_gps(int64_t utime, double speed) {
   gps_hold_ = speed;
+  const double r = noise_.gps_speed_sigma_mps * noise_.gps_speed_sigma_mps;
   if (!have_gps_) {
     have_gps_ = true;
     v_ = speed;
+    pvv_ = r;
+    pvb_ = 0.0;
+    pbb_ = noise_.accel_bias_sigma_mps2 * noise_.accel_bias_sigma_mps2;
     // The first speed arrives late: assume it held since the estimator started, so distance
     // counts from the start and not from this arrival.
     s_ = started_ ? speed * std::max(0.0, (t_ - t_start_) * 1e-6) : 0.0;
-    hist_[head_] = {utime, v_};
-    head_ = (head_ + 1) % hist_.size();
-    count_ = std::min(count_ + 1, hist_.size());
+    push();
     return true;
   }
   if (!fused_) return true;
-  bool ok = false;
-  const double v_then = interpolate_v(utime, &ok);
-  if (!ok) return false;
-  const double e = speed - v_then;
-  // Discrete update at the 5 Hz GPS rate (gains times the GPS period).
-  const double dt_gps = 0.2;
-  const double dv = k1_ * dt_gps * e;
-  const double db = -k2_ * dt_gps * e;
-  const double lag_s = std::max(0.0, (t_ - utime) * 1e-6);
-  v_ += dv - db * lag_s;  // the speed correction, and the bias correction carried to now
+  Entry then;
+  if (!entry_at(utime, &then)) return false;
+  // Kalman update at the sample's own instant.
+  const double innovation = speed - then.v;
+  const double s = then.pvv + r;
+  const double lag = std::max(0.0, (t_ - utime) * 1e-6);
+  if (innovation * innovation > kGateSigmas * kGateSigmas * s) {
+    // GPS and the integrated accelerometer disagree beyond belief (a wheel spin, a step in the
+    // GPS, a fault): believe the GPS and start the speed afresh, keeping the bias.
+    v_ += innovation;
+    if (!stopped_) s_ += innovation * lag;
+    pvv_ = r;
+    pvb_ = 0.0;
+    for (size_t n = 0, i = (head_ + hist_.size() - 1) % hist_.size(); n < count_;
+         ++n, i = (i + hist_.size() - 1) % hist_.size()) {
+      if (hist_[i].utime < utime) break;
+      hist_[i].v += innovation;
+    }
+    return true;
+  }
+  const double kv = then.pvv / s, kb = then.pvb / s;
+  const double dv = kv * innovation, db = kb * innovation;
+  const double lag_s = lag;
+  // Carried to now through F: v(now) changes by dv - db * lag.
+  v_ += dv - db * lag_s;
   b_ += db;
-  if (!stopped_) s_ += dv * lag_s;
-  // Shift the history after the GPS instant by the same correction, so that the next (late)
-  // sample is compared against the corrected estimate.
+  if (!stopped_) s_ += dv * lag_s - 0.5 * db * lag_s * lag_s;
+  // Covariance: P_now -= F (P_then h h^T P_then / s) F^T, h = [1, 0].
+  const double cv = then.pvv - lag_s * then.pvb, cb = then.pvb;  // F P_then h
+  pvv_ -= cv * cv / s;
+  pvb_ -= cv * cb / s;
+  pbb_ -= cb * cb / s;
+  // The history after the GPS instant gets the same correction, so the next late sample is
+  // compared against the corrected estimate.
   for (size_t n = 0, i = (head_ + hist_.size() - 1) % hist_.size(); n < count_;
        ++n, i = (i + hist_.size() - 1) % hist_.size()) {
     if (hist_[i].utime < utime) break;

@@ -1,9 +1,10 @@
 // Speed and distance travelled.
-//  - fused (default): v' = a_x - b + k1 e, b' = -k2 e, e = v_gps - v: the x accelerometer
-//    (gravity removed through the pitch estimate) carries the speed between the 5 Hz GPS samples
-//    and its bias b is estimated. A GPS sample arrives ~0.1 s late but carries its sample instant:
-//    the innovation e is taken against the estimate *at that instant* (kept in a short history),
-//    and the correction is carried forward to now (speed and distance).
+//  - fused (default): a Kalman filter on x = [v, b] (speed, x-accelerometer bias):
+//      propagate  v' = a_x - b, b' = w_b;  F = [[1, -dt], [0, 1]],  Q = diag(q_a dt, q_b dt)
+//      update     z = v_gps + n, n ~ (0, R)
+//    A GPS sample arrives ~0.1 s late but carries its sample instant: the innovation is taken
+//    against the estimate *at that instant* (kept with its covariance in a short history), and
+//    the correction is carried forward to now through F (speed, bias and distance).
 //  - hold (mode paper): the newest GPS speed, held, integrated.
 // Stopped car: below min_speed the distance does not move (no drift while standing).
 #pragma once
@@ -14,9 +15,16 @@
 
 namespace roadprofile {
 
+struct SpeedNoise {
+  double gps_speed_sigma_mps = 0.05;
+  double accel_noise_density_mps2_per_rthz = 0.01;
+  double accel_bias_sigma_mps2 = 0.1;
+  double accel_bias_drift_mps2_per_rts = 0.001;
+};
+
 class SpeedEstimator {
  public:
-  SpeedEstimator(bool fused, double time_constant_s, double min_speed_mps, double history_s);
+  SpeedEstimator(bool fused, const SpeedNoise& noise, double min_speed_mps, double history_s);
 
   // Advances to utime with the measured longitudinal acceleration (m/s^2, gravity removed).
   void propagate(int64_t utime, double accel_x_mps2);
@@ -28,22 +36,26 @@ class SpeedEstimator {
   double speed_mps() const { return v_; }
   double distance_m() const { return s_; }
   double accel_bias_mps2() const { return b_; }
+  double speed_sigma_mps() const;
   // Longitudinal acceleration with the bias removed.
   double accel_mps2() const { return a_; }
   bool stopped() const { return stopped_; }
   int64_t utime() const { return t_; }
 
  private:
-  struct Entry { int64_t utime; double v; };
-  double interpolate_v(int64_t utime, bool* ok) const;
+  struct Entry { int64_t utime; double v, pvv, pvb, pbb; };
+  bool entry_at(int64_t utime, Entry* out) const;
+  void push();
 
   bool fused_;
-  double k1_, k2_, min_speed_;
+  SpeedNoise noise_;
+  double min_speed_;
   std::vector<Entry> hist_;  // ring buffer
   size_t head_ = 0, count_ = 0;
   bool have_gps_ = false, started_ = false, stopped_ = true;
   int64_t t_ = 0, t_start_ = 0;
   double v_ = 0.0, s_ = 0.0, b_ = 0.0, a_ = 0.0, gps_hold_ = 0.0;
+  double pvv_ = 0.0, pvb_ = 0.0, pbb_ = 0.0;  // covariance of [v, b]
 };
 
 }  // namespace roadprofile

@@ -6,3 +6,6 @@ function(rp_add_gtest name)
 endfunction()
 
 rp_add_gtest(test_config rp_config)
+rp_add_gtest(test_signal_filters rp_core)
+rp_add_gtest(test_beam_geometry rp_core)
+rp_add_gtest(test_estimator rp_core)

@@ -1,0 +1,147 @@
+"""Estimator accuracy against the simulated plant's truth: scenarios x seeds x modes.
+
+For each scenario and seed: the plant writes a log, roadprofile-estimator replays it once per mode,
+and the scorer compares each output with SIM_TRUTH. Prints a table of medians over the seeds (with
+the worst seed) and returns the raw numbers for the JSON results.
+
+    python -m roadprofile.bench.accuracy --seeds 10
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from roadprofile.lcm_util import binary, lcm_env
+from roadprofile.scoring import score_log
+
+BUMP_AT_M = 30.0
+BUMP = (BUMP_AT_M, BUMP_AT_M + 0.35)
+
+# name -> (sim arguments, scored bump or None, the issue's targets for the default mode)
+SCENARIOS = {
+    "bump 10 km/h": (["--road", "bump", "--speed-kph", "10"], BUMP, dict(after_bump_rms_mm=2.0, bump_height_error_mm=1.5, position_drift_10m_cm=8)),
+    "bump 30 km/h": (["--road", "bump", "--speed-kph", "30"], BUMP, dict(after_bump_rms_mm=0.8, bump_height_error_mm=0.5, position_drift_10m_cm=4)),
+    "bump 60 km/h": (["--road", "bump", "--speed-kph", "60"], BUMP, dict(after_bump_rms_mm=0.5, bump_height_error_mm=0.5, position_drift_10m_cm=3)),
+    "ISO C 500 m 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "500"], None, dict(rms_mm=0.6, preview_rms_mm=1.0)),
+    "braking 3 m/s^2 from 40 km/h": (["--road", "bump", "--speed-kph", "40", "--brake-mps2", "3", "--brake-at-s", "1.5"], BUMP,
+                                     dict(rms_mm=0.5, bump_height_error_mm=0.5, position_drift_10m_cm=8)),
+    "ideal bump 30 km/h": (["--road", "bump", "--speed-kph", "30", "--ideal"], BUMP, dict(rms_mm=0.1, after_bump_rms_mm=0.1)),
+    "ideal ISO C 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal"], None, dict(rms_mm=0.1)),
+}
+MODES = ("paper", "complementary")
+METRICS = ("rms_mm", "after_bump_rms_mm", "bump_height_error_mm", "position_drift_10m_cm")
+
+
+def run_case(workdir: Path, name: str, args: list[str], seed: int, bump, config: str | None):
+    log = workdir / f"{abs(hash(name))}_{seed}.lcmlog"
+    cmd = [sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", str(log), "--seed", str(seed),
+           "--bump-at-m", str(BUMP_AT_M), *args]
+    if config:
+        cmd += ["--config", config]
+    subprocess.run(cmd, check=True)
+    out = {}
+    for mode in MODES:
+        o = workdir / f"{log.stem}.{mode}.lcmlog"
+        cmd = [binary("roadprofile-estimator"), "--quiet", "--mode", mode, "--replay", str(log), "--output", str(o)]
+        if config:
+            cmd += ["--config", config]
+        subprocess.run(cmd, check=True, env=lcm_env())
+        s = score_log(str(o), bump=bump)
+        out[mode] = {sid: asdict(v) for sid, v in s["lasers"].items()}
+        out[mode]["preview_rms_mm"] = s["preview_rms_mm"]
+        o.unlink()
+    log.unlink()
+    return out
+
+
+def summarise(results: dict) -> dict:
+    """name -> mode -> metric -> (median, worst) over seeds and lasers (worst laser per seed)."""
+    table = {}
+    for name, runs in results.items():
+        table[name] = {}
+        for mode in ("raw",) + MODES:
+            src = "complementary" if mode == "raw" else mode
+            row = {}
+            for metric in METRICS + ("preview_rms_mm",):
+                per_seed = []
+                for r in runs:
+                    if metric == "preview_rms_mm":
+                        if mode == "raw":
+                            continue
+                        v = r[src]["preview_rms_mm"]
+                    else:
+                        key = {"rms_mm": "raw_rms_mm", "after_bump_rms_mm": "raw_after_bump_rms_mm"}.get(metric) if mode == "raw" else metric
+                        if key is None:
+                            continue
+                        vals = [r[src][sid][key] for sid in r[src] if sid != "preview_rms_mm"]
+                        vals = [v for v in vals if v is not None]
+                        v = max(vals) if vals else None
+                    if v is not None:
+                        per_seed.append(v)
+                if per_seed:
+                    row[metric] = (float(np.median(per_seed)), float(np.max(per_seed)))
+            table[name][mode] = row
+    return table
+
+
+def format_table(table: dict, seeds: int) -> str:
+    head = ("| scenario | mode | RMS mm | after-bump RMS mm | bump height err mm | position drift / 10 m cm | preview RMS mm |\n"
+            "|---|---|---|---|---|---|---|")
+    lines = [f"Median over {seeds} seed(s), worst laser per seed; (worst seed in brackets). "
+             "Errors high-passed at 20 m wavelength.", "", head]
+    for name, modes in table.items():
+        target = SCENARIOS[name][2]
+        for mode, row in modes.items():
+            cells = []
+            for metric in METRICS + ("preview_rms_mm",):
+                if metric not in row:
+                    cells.append("-")
+                    continue
+                med, worst = row[metric]
+                t = target.get(metric)
+                mark = ""
+                if mode == "complementary" and t is not None:
+                    mark = " ✓" if (med <= t and worst <= 2 * t) else " ✗"
+                cells.append(f"{med:.2f} ({worst:.2f}){mark}")
+            lines.append(f"| {name} | {mode} | " + " | ".join(cells) + " |")
+    lines.append("")
+    lines.append("✓/✗: the default mode (complementary) against the issue's target (median <= target, no seed worse than twice it).")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--seeds", type=int, default=10, help="seeds per scenario (default 10)")
+    p.add_argument("--first-seed", type=int, default=1)
+    p.add_argument("--scenario", action="append", help="run only these scenarios (name substring)")
+    p.add_argument("--config", help="config for plant and estimator (default: the paper's)")
+    p.add_argument("--json", help="write the raw and summarised numbers here")
+    a = p.parse_args(argv)
+    names = [n for n in SCENARIOS if not a.scenario or any(s in n for s in a.scenario)]
+    results = {}
+    t0 = time.monotonic()
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in names:
+            args, bump, _ = SCENARIOS[name]
+            results[name] = []
+            for seed in range(a.first_seed, a.first_seed + a.seeds):
+                results[name].append(run_case(Path(tmp), name, args, seed, bump, a.config))
+                print(f"  {name}: seed {seed} done ({time.monotonic() - t0:.0f} s)", file=sys.stderr)
+    table = summarise(results)
+    print(format_table(table, a.seeds))
+    if a.json:
+        Path(a.json).write_text(json.dumps(dict(seeds=a.seeds, table=table, runs=results), indent=1))
+    return table
+
+
+if __name__ == "__main__":
+    main()
