@@ -33,16 +33,20 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
                                        p_.heave_highpass_min_hz, p_.heave_highpass_max_hz);
   const double fc = fc_nominal + (kWarmupHeaveCornerHz - fc_nominal) * warm;
   const double wc = 2.0 * M_PI * fc;
-  // Road under the wheels, its level removed by a first-order high-pass at kRoadLevelCornerRatio
-  // times the heave corner. Why: the heave estimate takes the model's low frequencies through
-  // 1 - s^3/(s+wc)^3, which peaks at 1.25 near wc; the model follows the road, which the lasers
-  // measured with that heave. Cutting the road above wc keeps that loop's gain below 0.63.
+  // Road under each wheel, its level removed by a first-order high-pass at kRoadLevelCornerRatio
+  // times the heave corner, separately per wheel. Why: (1) the heave estimate takes the model's
+  // low frequencies through 1 - s^3/(s+wc)^3, which peaks at 1.25 near wc, and the model follows
+  // the road, which the lasers measured with that heave: cutting the road above wc keeps that
+  // loop's gain below 0.63; (2) the profile's longest waves are unobservable (hills move the body
+  // as much as the road), and their slope between the wheels would enter the model as pitch.
   double rf = 0.0, rr = 0.0;
   if (in.road_known) {
-    if (!have_level_) { road_level_m_ = in.road_front_m; have_level_ = true; }
-    road_level_m_ += (in.road_front_m - road_level_m_) * std::min(1.0, kRoadLevelCornerRatio * wc * in.dt_s);
+    if (!have_level_) { road_level_m_ = in.road_front_m; road_level_rear_m_ = in.road_rear_m; have_level_ = true; }
+    const double k = std::min(1.0, kRoadLevelCornerRatio * wc * in.dt_s);
+    road_level_m_ += (in.road_front_m - road_level_m_) * k;
+    road_level_rear_m_ += (in.road_rear_m - road_level_rear_m_) * k;
     rf = in.road_front_m - road_level_m_;
-    rr = in.road_rear_m - road_level_m_;
+    rr = in.road_rear_m - road_level_rear_m_;
   }
   SuspensionModel::Input u;
   const double drf = in.dt_s > 0 ? (rf - road_front_prev_) / in.dt_s : 0.0;

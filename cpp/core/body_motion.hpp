@@ -61,7 +61,7 @@ class ComplementaryBodyMotion {
  private:
   EstimatorParams p_;
   SuspensionModel model_;
-  double road_level_m_ = 0.0, road_front_prev_ = 0.0, road_rear_prev_ = 0.0;
+  double road_level_m_ = 0.0, road_level_rear_m_ = 0.0, road_front_prev_ = 0.0, road_rear_prev_ = 0.0;
   bool have_level_ = false;
   HighPassDoubleIntegrator heave_;
   double pitch_ = 0.0, bias_ = 0.0, q_prev_ = 0.0;

@@ -136,8 +136,9 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
     }
   }
   last_inertial_utime_ = imu.utime;
-  // Longitudinal acceleration: the x specific force plus gravity's share through pitch.
-  const double accel_x_meas = imu.accel_mps2[0] + kGravityMps2 * std::sin(pitch_estimate_);
+  // Longitudinal acceleration: the x specific force plus gravity's (and heave's) share through
+  // pitch, f_x = a_x cos(theta) - (g + a_z) sin(theta).
+  const double accel_x_meas = (imu.accel_mps2[0] + imu.accel_mps2[2] * std::sin(pitch_estimate_)) / std::cos(pitch_estimate_);
   speed_.propagate(imu.utime, accel_x_meas);
 
   InertialInput in;

@@ -91,7 +91,9 @@ void EstimatorNode::on_message(const std::string& channel, const void* data, int
       now < next_preview_utime_ - 10 * preview_period_us_)
     next_preview_utime_ = now;  // start, or the clock jumped
   if (now >= next_preview_utime_) {
-    encode_preview(est_.preview(), &buf_);
+    const Preview& pv = est_.preview();
+    if (pv.utime == 0) return;  // no body state yet: nothing to preview
+    encode_preview(pv, &buf_);
     publish_(est_.config().estimator.preview_channel, buf_);
     next_preview_utime_ += preview_period_us_;
   }

@@ -1,0 +1,103 @@
+"""`roadprofile demo` (run by ./tools/demo): the whole chain live on LCM.
+
+The simulated plant and the estimator run as separate processes on a bus of their own (udpm on
+loopback, ttl=0, a random port: nothing else on the machine hears them or is heard), lcm-logger
+records everything, and afterwards the log is plotted and scored against the plant's truth.
+Every child runs in its own process group and is stopped on exit, Ctrl-C or failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from roadprofile.lcm_util import binary, isolated_url, lcm_env, real_lcm_binary, repo_root
+
+
+def add_parser(sub):
+    p = sub.add_parser("demo", help="plant + estimator live on LCM, a log, plots and the accuracy summary",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--out", default=str(repo_root() / "out" / "demo"), help="output folder (default: out/demo)")
+    p.add_argument("--speed-kph", type=float, default=30.0, help="speed over the paper's bump (default 30)")
+    p.add_argument("--rate", type=float, default=1.0, help="times faster than real time (default 1)")
+    p.add_argument("--seed", type=int, default=1)
+    p.set_defaults(run=run)
+    return p
+
+
+class Supervisor:
+    def __init__(self):
+        self.procs: list[tuple[str, subprocess.Popen]] = []
+
+    def start(self, name, cmd, **kw):
+        print(f"[demo] starting {name}: {' '.join(cmd)}", file=sys.stderr)
+        p = subprocess.Popen(cmd, start_new_session=True, env=lcm_env(), **kw)
+        self.procs.append((name, p))
+        return p
+
+    def stop(self, name, p, sig=signal.SIGINT, timeout=5.0):
+        if p.poll() is not None:
+            return p.returncode
+        try:
+            os.killpg(p.pid, sig)
+            return p.wait(timeout)
+        except (ProcessLookupError, subprocess.TimeoutExpired):
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            return p.wait()
+
+    def stop_all(self):
+        for name, p in reversed(self.procs):
+            self.stop(name, p)
+
+
+def run(args) -> int:
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    log = out / "demo.lcmlog"
+    url = isolated_url()
+    sup = Supervisor()
+    bump_at = 30.0
+    try:
+        logger = sup.start("lcm-logger", [real_lcm_binary("lcm-logger"), "-q", "-f", f"--lcm-url={url}", str(log)])
+        est = sup.start("estimator", [binary("roadprofile-estimator"), "--lcm-url", url])
+        time.sleep(0.5)
+        for name, p in (("lcm-logger", logger), ("estimator", est)):
+            if p.poll() is not None:
+                raise RuntimeError(f"{name} exited at start (code {p.returncode})")
+        plant = sup.start("plant", [sys.executable, "-m", "roadprofile.cli", "sim", "--lcm-url", url, "--road", "bump",
+                                    "--bump-at-m", str(bump_at), "--speed-kph", str(args.speed_kph),
+                                    "--rate", str(args.rate), "--seed", str(args.seed)])
+        if plant.wait() != 0:
+            raise RuntimeError(f"the plant failed (code {plant.returncode})")
+        time.sleep(0.5)  # let the last messages through
+        sup.stop("estimator", est)
+        sup.stop("lcm-logger", logger)
+        print(f"[demo] recorded {log} ({log.stat().st_size / 1e6:.1f} MB)", file=sys.stderr)
+    except KeyboardInterrupt:
+        print("[demo] interrupted: stopping everything", file=sys.stderr)
+        return 130
+    except (RuntimeError, OSError) as exc:
+        print(f"[demo] error: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        sup.stop_all()
+
+    from roadprofile.logio import read_log
+    from roadprofile.plots import make_figures
+    from roadprofile.scoring import format_scores, score_log
+    figures = make_figures(read_log(str(log)), str(out / "plots"))
+    scores = score_log(str(log), bump=(bump_at, bump_at + 0.35))
+    summary = format_scores(scores)
+    (out / "accuracy.txt").write_text(summary + "\n")
+    print("\nAccuracy against the plant's truth (errors high-passed at 20 m):")
+    print(summary)
+    print(f"\nlog:      {log}\nplots:    {out / 'plots'} ({len(figures)} figures)\nsummary:  {out / 'accuracy.txt'}")
+    return 0

@@ -1,0 +1,60 @@
+"""`roadprofile plot LOG`: report figures (and an accuracy summary when the log has truth)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def add_parser(sub):
+    p = sub.add_parser("plot", help="plot a log (raw vs compensated, body motion, preview, status)",
+                       description="Writes PNG figures of a roadprofile log into a folder and, when the log "
+                                   "has SIM_TRUTH, prints the accuracy summary. With --live, shows the bus live.",
+                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("log", nargs="?", help="LCM log file (an estimator output, or a live recording)")
+    p.add_argument("--out", default=None, help="output folder (default: LOG's name + '_plots')")
+    p.add_argument("--pdf", action="store_true", help="also write PDF figures")
+    p.add_argument("--bump-at-m", type=float, default=None, help="score a bump starting here (m)")
+    p.add_argument("--bump-length-m", type=float, default=0.35)
+    p.add_argument("--live", action="store_true", help="live view of the bus instead of a log")
+    p.add_argument("--lcm-url", help="LCM URL for --live")
+    p.add_argument("--seconds", type=float, default=5.0, help="--live: how many seconds to show")
+    p.add_argument("--duration-s", type=float, help="--live: stop after this long (default: until closed)")
+    p.add_argument("--save", help="--live: save the last frame to this PNG when stopping")
+    p.set_defaults(run=run)
+    return p
+
+
+def run(args) -> int:
+    from roadprofile.logio import LogError, read_log
+    if args.live:
+        from roadprofile.live_view import run_live
+        return run_live(args)
+    if not args.log:
+        print("roadprofile plot: give a LOG file, or --live", file=sys.stderr)
+        return 2
+    try:
+        log = read_log(args.log)
+    except LogError as exc:
+        print(f"roadprofile plot: error: {exc}", file=sys.stderr)
+        return 2
+    if log.damaged_at_byte is not None:
+        print(f"roadprofile plot: warning: {args.log} is truncated or damaged at byte {log.damaged_at_byte} of "
+              f"{log.size_bytes}; plotting the {sum(len(v) for v in log.messages.values())} messages before it",
+              file=sys.stderr)
+    if not log.messages:
+        print(f"roadprofile plot: error: {args.log} has no roadprofile messages", file=sys.stderr)
+        return 2
+    if "ROAD_PROFILE" not in log.messages:
+        print(f"roadprofile plot: note: {args.log} has no ROAD_PROFILE: replay it through "
+              "build/bin/roadprofile-estimator --replay first for the compensated profile", file=sys.stderr)
+    from roadprofile.plots import make_figures
+    out = args.out or str(args.log).rsplit(".", 1)[0] + "_plots"
+    paths = make_figures(log, out, pdf=args.pdf)
+    for p in paths:
+        print(p)
+    if "SIM_TRUTH" in log.messages and "ROAD_PROFILE" in log.messages:
+        from roadprofile.scoring import format_scores, score_log
+        bump = None if args.bump_at_m is None else (args.bump_at_m, args.bump_at_m + args.bump_length_m)
+        print(format_scores(score_log(args.log, bump=bump)))
+    return 0
