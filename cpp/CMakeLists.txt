@@ -21,7 +21,7 @@ add_executable(rp-lcm-echo tools/lcm_echo.cpp)
 target_link_libraries(rp-lcm-echo PRIVATE roadprofile_lcmtypes lcm)
 
 # Python bindings of the core, written into the roadprofile package.
-pybind11_add_module(_core python/bindings.cpp)
+pybind11_add_module(_core python/bindings.cpp python/estimator_bindings.cpp)
 target_link_libraries(_core PRIVATE rp_config rp_core yaml-cpp)
 set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_SOURCE_DIR}/python/roadprofile)
 

@@ -154,6 +154,7 @@ void read_estimator(MapReader r, EstimatorParams* e) {
   r.read("accel_noise_density_mps2_per_rthz", &e->accel_noise_density_mps2_per_rthz);
   r.read("accel_bias_sigma_mps2", &e->accel_bias_sigma_mps2);
   r.read("accel_bias_drift_mps2_per_rts", &e->accel_bias_drift_mps2_per_rts);
+  r.read("max_speed_sigma_mps", &e->max_speed_sigma_mps);
   r.read("min_speed_mps", &e->min_speed_mps);
   r.read("sensor_timeout_s", &e->sensor_timeout_s);
   r.read("preview_spacing_m", &e->preview_spacing_m);
@@ -261,6 +262,7 @@ std::string to_yaml(const SystemConfig& c, const std::string& extra_comment) {
     << "  accel_noise_density_mps2_per_rthz: " << e.accel_noise_density_mps2_per_rthz << "\n"
     << "  accel_bias_sigma_mps2: " << e.accel_bias_sigma_mps2 << "\n"
     << "  accel_bias_drift_mps2_per_rts: " << e.accel_bias_drift_mps2_per_rts << "\n"
+    << "  max_speed_sigma_mps: " << e.max_speed_sigma_mps << "\n"
     << "  min_speed_mps: " << e.min_speed_mps << "\n"
     << "  sensor_timeout_s: " << e.sensor_timeout_s << "\n"
     << "  preview_spacing_m: " << e.preview_spacing_m << "\n"

@@ -56,6 +56,8 @@ class ComplementaryBodyMotion {
   ComplementaryBodyMotion(const EstimatorParams& p, const VehicleParams& v, double nominal_dt_s);
   BodyMotion step(const InertialInput& in);
   double gyro_bias_radps() const { return bias_; }
+  double model_heave_m() const { return model_.heave_m(); }
+  double model_pitch_rad() const { return model_.pitch_rad(); }
   double heave_corner_hz() const { return heave_.corner_radps() / (2 * M_PI); }
 
  private:

@@ -185,7 +185,10 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
   b.distance_m = speed_.distance_m();
   b.speed_mps = speed_.speed_mps();
   b.stopped = speed_.stopped();
-  b.valid = speed_.initialised() && imu.utime >= settle_until_utime_;
+  // Valid once the speed (and so the position along the path) is known well enough, and the
+  // filters have settled after a restart.
+  b.valid = speed_.initialised() && imu.utime >= settle_until_utime_ &&
+            (paper_ || speed_.speed_sigma_mps() < config_.estimator.max_speed_sigma_mps);
   history_.push(b);
 }
 

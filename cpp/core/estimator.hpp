@@ -71,6 +71,9 @@ class Estimator {
   // Body state at utime (for tools and tests); false outside the history.
   bool body_state_at(int64_t utime, BodyState* out) const;
   double gyro_bias_radps() const { return complementary_.gyro_bias_radps(); }
+  // Internals for tools and tests (complementary mode).
+  const ComplementaryBodyMotion& complementary_motion() const { return complementary_; }
+  const SpeedEstimator& speed_estimator() const { return speed_; }
 
  private:
   void process_inertial(const ImuSample& imu, const CornerAccelSample* corner);

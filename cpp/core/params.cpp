@@ -58,6 +58,7 @@ std::string validate(const SystemConfig& c) {
       {"estimator.accel_noise_density_mps2_per_rthz", c.estimator.accel_noise_density_mps2_per_rthz},
       {"estimator.accel_bias_sigma_mps2", c.estimator.accel_bias_sigma_mps2},
       {"estimator.accel_bias_drift_mps2_per_rts", c.estimator.accel_bias_drift_mps2_per_rts},
+      {"estimator.max_speed_sigma_mps", c.estimator.max_speed_sigma_mps},
       {"estimator.min_speed_mps", c.estimator.min_speed_mps},
       {"estimator.sensor_timeout_s", c.estimator.sensor_timeout_s},
       {"estimator.preview_spacing_m", c.estimator.preview_spacing_m},

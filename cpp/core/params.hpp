@@ -67,9 +67,12 @@ struct EstimatorParams {
   double pitch_reference_time_constant_s = 3.0;
   // Speed Kalman filter: what the estimator assumes of its sensors.
   double gps_speed_sigma_mps = 0.05;
-  double accel_noise_density_mps2_per_rthz = 0.01;
-  double accel_bias_sigma_mps2 = 0.1;
+  double accel_noise_density_mps2_per_rthz = 0.005;
+  double accel_bias_sigma_mps2 = 0.05;
   double accel_bias_drift_mps2_per_rts = 0.001;
+  // Profile points are valid once the speed is known this well (1 sigma): before that their
+  // position along the path is not trustworthy.
+  double max_speed_sigma_mps = 0.04;
   double min_speed_mps = 0.5;
   double sensor_timeout_s = 0.1;
   double preview_spacing_m = 0.01;

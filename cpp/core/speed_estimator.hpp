@@ -17,8 +17,8 @@ namespace roadprofile {
 
 struct SpeedNoise {
   double gps_speed_sigma_mps = 0.05;
-  double accel_noise_density_mps2_per_rthz = 0.01;
-  double accel_bias_sigma_mps2 = 0.1;
+  double accel_noise_density_mps2_per_rthz = 0.005;
+  double accel_bias_sigma_mps2 = 0.05;
   double accel_bias_drift_mps2_per_rts = 0.001;
 };
 

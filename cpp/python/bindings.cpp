@@ -48,6 +48,8 @@ py::object yaml_to_py(const YAML::Node& n) {
 }  // namespace
 
 
+void bind_estimator(py::module_& m);
+
 PYBIND11_MODULE(_core, m) {
   m.doc() = "roadprofile C++ core: config loader and estimator core";
   py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
@@ -63,4 +65,5 @@ PYBIND11_MODULE(_core, m) {
   m.def("validate_config", [](const std::string& path) { load_config(path); },
         "Load a config strictly; raises ConfigError naming the key and the file.");
   m.def("config_to_yaml", [](const std::string& path) { return to_yaml(load_config(path)); });
+  bind_estimator(m);
 }

@@ -23,6 +23,8 @@ HIGHPASS_WAVELENGTH_M = 20.0
 def highpass_distance(x_m: np.ndarray, e: np.ndarray, wavelength_m: float = HIGHPASS_WAVELENGTH_M,
                       spacing_m: float = 0.02):
     """High-pass e(x) in the distance domain; returns (grid, filtered) on a uniform grid."""
+    if x_m.size == 0:
+        return x_m, e
     order = np.argsort(x_m)
     x, e = x_m[order], e[order]
     keep = np.concatenate([[True], np.diff(x) > 1e-9])
