@@ -57,8 +57,8 @@ estimator:
   paper_integrator_cutoff_hz: 1.0         # beta of the paper's Int(s) = 1/(s + beta), eq. 7
   heave_highpass_wavelength_m: 500.0      # complementary mode: heave high-pass corner as a road
                                           # wavelength (corner in Hz = speed / wavelength)
-  heave_highpass_min_hz: 0.01             # clamp of that corner at low and high speed
-  heave_highpass_max_hz: 0.02
+  heave_highpass_min_hz: 0.02             # clamp of that corner at low and high speed
+  heave_highpass_max_hz: 0.03
   pitch_reference_time_constant_s: 3.0    # complementary pitch: blend to the static pitch from
                                           # longitudinal acceleration with this time constant
   gps_speed_sigma_mps: 0.05               # speed Kalman filter: GPS speed noise (1 sigma)

@@ -61,9 +61,9 @@ struct EstimatorParams {
   EstimatorMode mode = EstimatorMode::kComplementary;
   double reorder_window_s = 0.3;
   double paper_integrator_cutoff_hz = 1.0;
-  double heave_highpass_wavelength_m = 150.0;
-  double heave_highpass_min_hz = 0.01;
-  double heave_highpass_max_hz = 0.05;
+  double heave_highpass_wavelength_m = 500.0;
+  double heave_highpass_min_hz = 0.02;
+  double heave_highpass_max_hz = 0.03;
   double pitch_reference_time_constant_s = 3.0;
   // Speed Kalman filter: what the estimator assumes of its sensors.
   double gps_speed_sigma_mps = 0.05;

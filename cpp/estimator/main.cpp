@@ -96,7 +96,9 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
   });
   const auto t0 = std::chrono::steady_clock::now();
   long next_report = file_size / 10;
+  long good_end = 0;  // where the last complete event ended
   while (const lcm::LogEvent* ev = in.readNextEvent()) {
+    good_end = std::ftell(in.getFilePtr());
     ts = ev->timestamp;
     out.writeEvent(const_cast<lcm::LogEvent*>(ev));  // inputs copied through
     node.on_message(ev->channel, ev->data, ev->datalen);
@@ -107,7 +109,7 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
       next_report += file_size / 10;
     }
   }
-  const long end = std::ftell(in.getFilePtr());
+  const long end = good_end;
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (end < file_size) {
     std::fprintf(stderr, "roadprofile-estimator: warning: %s is damaged or truncated at byte %ld of %ld; "

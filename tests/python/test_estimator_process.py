@@ -1,0 +1,185 @@
+"""roadprofile-estimator end to end: replay of simulated logs scored against truth (a short version
+of the accuracy benchmark, same thresholds on the median), determinism, the Python module giving
+the same numbers, live on LCM giving the same numbers as replay, and bad input."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import lcm
+import numpy as np
+import pytest
+
+from roadprofile.lcm_util import decode_any, lcm_env, real_lcm_binary
+from roadprofile.scoring import score_log
+
+BUMP = (30.0, 30.35)
+
+
+def replay(bin_dir, log, out, *extra):
+    return subprocess.run([str(bin_dir / "roadprofile-estimator"), "--quiet", "--replay", str(log), "--output", str(out),
+                           *extra], capture_output=True, text=True, env=lcm_env())
+
+
+def channel_bytes(path, channel):
+    return [e.data for e in lcm.EventLog(str(path), "r") if e.channel == channel]
+
+
+@pytest.mark.parametrize("speed,after_target,bump_target", [("10", 2.0, 1.5), ("30", 0.8, 0.5), ("60", 0.5, 0.5)])
+def test_bump_accuracy_meets_the_targets_and_halves_the_papers_error(bin_dir, sim_log, tmp_path, speed, after_target, bump_target):
+    after, bump, paper_after = [], [], []
+    for seed in (11, 12, 13):
+        log = sim_log(f"bump{speed}_{seed}", "--road", "bump", "--speed-kph", speed, "--seed", str(seed))
+        for mode in ("complementary", "paper"):
+            out = tmp_path / f"{mode}{seed}.lcmlog"
+            assert replay(bin_dir, log, out, "--mode", mode).returncode == 0
+            s = score_log(str(out), bump=BUMP)["lasers"]
+            worst_after = max(v.after_bump_rms_mm for v in s.values())
+            if mode == "paper":
+                paper_after.append(worst_after)
+            else:
+                after.append(worst_after)
+                bump.append(max(v.bump_height_error_mm for v in s.values()))
+    assert np.median(after) <= after_target, after
+    assert np.median(bump) <= bump_target, bump
+    assert max(after) <= 2 * after_target
+    # the default mode's error is at most half of mode paper's where the paper's is above 0.5 mm
+    assert np.median(paper_after) > 0.5 and np.median(after) <= 0.5 * np.median(paper_after)
+
+
+def test_iso_class_c_road_accuracy_and_preview(bin_dir, sim_log, tmp_path):
+    log = sim_log("isoC", "--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--seed", "21")
+    out = tmp_path / "c.lcmlog"
+    assert replay(bin_dir, log, out).returncode == 0
+    s = score_log(str(out))
+    assert max(v.rms_mm for v in s["lasers"].values()) <= 0.6
+    assert s["preview_rms_mm"] <= 1.0
+    # the uncompensated signal is an order of magnitude worse: the test can fail
+    assert min(v.raw_rms_mm for v in s["lasers"].values()) > 5.0
+
+
+def test_replay_is_deterministic_and_copies_the_inputs_through(bin_dir, sim_log, tmp_path):
+    log = sim_log("bump30_11", "--road", "bump", "--speed-kph", "30", "--seed", "11")
+    a, b = tmp_path / "a.lcmlog", tmp_path / "b.lcmlog"
+    assert replay(bin_dir, log, a).returncode == 0
+    assert replay(bin_dir, log, b).returncode == 0
+    assert a.read_bytes() == b.read_bytes()
+    for ch in ("LASER_1", "LASER_2", "IMU", "CORNER_ACCEL", "VEHICLE_SPEED", "SIM_TRUTH"):
+        assert channel_bytes(a, ch) == channel_bytes(log, ch)
+    prof = [decode_any(d) for d in channel_bytes(a, "ROAD_PROFILE")]
+    assert len(prof) == 2 * len(channel_bytes(log, "LASER_1"))
+    assert all(np.isfinite([p.height_m, p.distance_m, p.body_heave_m, p.body_pitch_rad]).all() for p in prof)
+    status = [decode_any(d) for d in channel_bytes(a, "ESTIMATOR_STATUS")]
+    assert status, "status at 1 Hz"
+    rates = {c.channel: c.rate_hz for c in status[-1].channels}
+    assert abs(rates["IMU"] - 200) < 5 and abs(rates["VEHICLE_SPEED"] - 5) < 1.5
+    previews = [decode_any(d) for d in channel_bytes(a, "ROAD_PREVIEW")]
+    t = [p.utime for p in previews]
+    assert 45 <= len(t) / ((t[-1] - t[0]) / 1e6) <= 55
+
+
+def test_python_module_gives_the_same_numbers_as_the_replay(bin_dir, sim_log, tmp_path):
+    from roadprofile.core import run_log
+    log = sim_log("bump30_11", "--road", "bump", "--speed-kph", "30", "--seed", "11")
+    out = tmp_path / "r.lcmlog"
+    assert replay(bin_dir, log, out).returncode == 0
+    prof = [decode_any(d) for d in channel_bytes(out, "ROAD_PROFILE")]
+    mod = run_log(str(log))
+    for sid in ("LASER_1", "LASER_2"):
+        ref = [p for p in prof if p.sensor_id == sid]
+        m = mod[sid]
+        assert len(ref) == len(m["utime"])
+        np.testing.assert_array_equal([p.utime for p in ref], m["utime"])
+        np.testing.assert_array_equal([p.height_m for p in ref], m["height_m"])
+        np.testing.assert_array_equal([p.distance_m for p in ref], m["distance_m"])
+        np.testing.assert_array_equal([p.valid for p in ref], m["valid"])
+
+
+def test_live_on_lcm_gives_the_same_numbers_as_replay(bin_dir, tmp_path, bus_url):
+    rec = tmp_path / "live.lcmlog"
+    logger = subprocess.Popen([real_lcm_binary("lcm-logger"), "-q", "-f", f"--lcm-url={bus_url}", str(rec)],
+                              start_new_session=True, env=lcm_env())
+    est = subprocess.Popen([str(bin_dir / "roadprofile-estimator"), "--quiet", "--lcm-url", bus_url],
+                           start_new_session=True, env=lcm_env())
+    try:
+        time.sleep(0.5)
+        subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--lcm-url", bus_url, "--road", "bump",
+                        "--bump-at-m", "8", "--speed-kph", "30", "--duration-s", "2.5", "--rate", "2"], check=True)
+        time.sleep(0.5)
+    finally:
+        for p in (est, logger):
+            os.killpg(p.pid, signal.SIGINT)
+            p.wait(10)
+    assert est.returncode == 0  # clean exit on SIGINT
+    live = [decode_any(e.data) for e in lcm.EventLog(str(rec), "r") if e.channel == "ROAD_PROFILE"]
+    # Replay the inputs exactly as they were received.
+    inputs = tmp_path / "inputs.lcmlog"
+    w = lcm.EventLog(str(inputs), "w", overwrite=True)
+    for e in lcm.EventLog(str(rec), "r"):
+        if e.channel not in ("ROAD_PROFILE", "ROAD_PREVIEW", "ESTIMATOR_STATUS"):
+            w.write_event(e.timestamp, e.channel, e.data)
+    w.close()
+    out = tmp_path / "replayed.lcmlog"
+    assert replay(bin_dir, inputs, out).returncode == 0
+    again = [decode_any(d) for d in channel_bytes(out, "ROAD_PROFILE")]
+    # UDP may lose a packet on a loaded machine; every point that made it must be identical.
+    assert len(again) == 2 * 500
+    assert len(live) >= 0.95 * len(again)
+    replayed = {(p.sensor_id, p.utime): (p.height_m, p.distance_m, p.valid) for p in again}
+    for p in live:
+        assert replayed[(p.sensor_id, p.utime)] == (p.height_m, p.distance_m, p.valid)
+
+
+def test_garbage_and_wrong_types_on_input_channels_are_counted_not_fatal(bin_dir, sim_log, tmp_path):
+    import roadprofile as rp
+    log = sim_log("bump30_11", "--road", "bump", "--speed-kph", "30", "--seed", "11")
+    bad = tmp_path / "bad.lcmlog"
+    w = lcm.EventLog(str(bad), "w", overwrite=True)
+    rng = np.random.default_rng(0)
+    wrong = rp.vehicle_speed_t()
+    wrong.utime, wrong.speed_mps, wrong.valid = 1, 3.0, True
+    for i, e in enumerate(lcm.EventLog(str(log), "r")):
+        w.write_event(e.timestamp, e.channel, e.data)
+        if i % 50 == 0:
+            w.write_event(e.timestamp, "IMU", rng.bytes(int(rng.integers(0, 80))))
+            w.write_event(e.timestamp, "LASER_1", wrong.encode())
+            w.write_event(e.timestamp, "IMU", e.data[: len(e.data) // 2])
+    w.close()
+    out = tmp_path / "out.lcmlog"
+    assert replay(bin_dir, bad, out).returncode == 0
+    status = [decode_any(d) for d in channel_bytes(out, "ESTIMATOR_STATUS")]
+    counts = {c.channel: c for c in status[-1].channels}
+    assert counts["IMU"].rejected_count > 20 and counts["LASER_1"].rejected_count > 10
+    good = tmp_path / "good.lcmlog"
+    replay(bin_dir, log, good)
+    a = [decode_any(d) for d in channel_bytes(out, "ROAD_PROFILE")]
+    b = [decode_any(d) for d in channel_bytes(good, "ROAD_PROFILE")]
+    assert [(p.height_m, p.valid) for p in a] == [(p.height_m, p.valid) for p in b]
+
+
+def test_truncated_log_is_processed_up_to_the_damage(bin_dir, sim_log, tmp_path):
+    log = sim_log("bump30_11", "--road", "bump", "--speed-kph", "30", "--seed", "11")
+    cut = tmp_path / "cut.lcmlog"
+    data = log.read_bytes()
+    cut.write_bytes(data[: len(data) * 2 // 3 + 7])
+    out = tmp_path / "out.lcmlog"
+    r = replay(bin_dir, cut, out)
+    assert r.returncode == 0
+    assert "truncated at byte" in r.stderr
+    assert len(channel_bytes(out, "ROAD_PROFILE")) > 1000
+
+
+def test_refuses_to_overwrite_its_input_and_names_bad_config_keys(bin_dir, sim_log, tmp_path, root):
+    log = sim_log("bump30_11", "--road", "bump", "--speed-kph", "30", "--seed", "11")
+    r = replay(bin_dir, log, log)
+    assert r.returncode == 2 and "must not be the input" in r.stderr
+    bad = tmp_path / "bad.yaml"
+    bad.write_text((root / "config" / "paper_halfcar.yaml").read_text().replace("preview_rate_hz", "preview_rate"))
+    r = replay(bin_dir, log, tmp_path / "o.lcmlog", "--config", str(bad))
+    assert r.returncode == 2
+    assert "bad.yaml: config key 'estimator.preview_rate' is not a known key" in r.stderr
+    r = subprocess.run([str(bin_dir / "roadprofile-estimator"), "--replay", str(tmp_path / "nope.lcmlog"), "--output",
+                        str(tmp_path / "o.lcmlog")], capture_output=True, text=True, env=lcm_env())
+    assert r.returncode == 2 and "cannot open" in r.stderr
