@@ -58,7 +58,8 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   const double ref = model_.pitch_rad();
   if (!started_) { pitch_ = ref; q_prev_ = in.pitch_rate_radps; started_ = true; }
   const double w = 1.0 / p_.pitch_reference_time_constant_s;
-  const double w_now = w + (kWarmupPitchRateRadps - w) * warm;
+  const double warm_pitch = std::exp(-elapsed_s_ / kWarmupPitchTimeConstantS);
+  const double w_now = w + (kWarmupPitchRateRadps - w) * warm_pitch;
   const double k1 = 2.0 * 0.7 * w_now, k2 = w_now * w_now;
   const double e = ref - pitch_;
   bias_ -= k2 * e * in.dt_s;

@@ -76,6 +76,8 @@ class ComplementaryBodyMotion {
 // kWarmupHeaveCornerHz and kWarmupPitchRateRadps and relax to their configured values with time
 // constant kWarmupTimeConstantS.
 constexpr double kWarmupTimeConstantS = 0.5;
+// The gyro bias takes longer to learn than the accelerometers' start level: its own warm-up.
+constexpr double kWarmupPitchTimeConstantS = 2.0;
 constexpr double kWarmupHeaveCornerHz = 1.0;
 constexpr double kWarmupPitchRateRadps = 2.0;
 // Corner of the road-level high-pass on the model's road input, relative to the heave corner.

@@ -72,12 +72,15 @@ TEST(Estimator, ConstantAccelerometerAndGyroBiasesDoNotDriftTheProfile) {
   d.accel_bias = 0.05;    // 5 mg
   d.gyro_bias = 0.0017;   // 0.1 deg/s
   Estimator e(d.cfg);
-  double worst = 0;
+  double worst = 0, transient = 0;
   for (int i = 0; i < 200 * 120; ++i) {
     const ProfilePoint p = d.step(e);
-    if (i > 200 * 30) worst = std::max(worst, std::abs(p.height_m));
+    if (p.valid) transient = std::max(transient, std::abs(p.height_m));
+    if (i > 200 * 60) worst = std::max(worst, std::abs(p.height_m));
   }
-  // THEN: after start-up the flat road stays flat within a millimetre, and the gyro bias is known
+  // THEN: while the biases are learnt the profile moves by millimetres at most, afterwards the
+  // flat road stays flat within a millimetre (no drift), and the gyro bias is known
+  EXPECT_LT(transient, 5e-3);
   EXPECT_LT(worst, 1e-3);
   EXPECT_NEAR(e.gyro_bias_radps(), 0.0017, 0.0002);
 }

@@ -1,0 +1,79 @@
+"""Runs every benchmark and writes bench/results/results.md and results.json with the machine,
+the commit and the date. Used by ./tools/bench.
+
+    python -m roadprofile.bench.run_all [--seeds 10] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import subprocess
+from pathlib import Path
+
+from roadprofile.lcm_util import repo_root
+
+
+def machine() -> dict:
+    cpu = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    return dict(cpu=cpu, cores=os.cpu_count(), python=platform.python_version(), load_1min_at_start=load)
+
+
+def commit() -> str:
+    try:
+        sha = subprocess.run(["git", "-C", str(repo_root()), "rev-parse", "--short", "HEAD"], capture_output=True,
+                             text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(repo_root()), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True).stdout.strip()
+        return sha + ("-dirty" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--seeds", type=int, default=10, help="seeds per accuracy scenario (default 10)")
+    p.add_argument("--quick", action="store_true", help="2 seeds and 2-minute speed runs")
+    a = p.parse_args(argv)
+    from roadprofile.bench import accuracy, plant_speed, replay_speed
+    seeds = 2 if a.quick else a.seeds
+    minutes = "2" if a.quick else "10"
+    info = dict(date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"), commit=commit(),
+                machine=machine())
+    print("== plant speed ==")
+    plant = plant_speed.main(["--minutes", minutes])
+    print("== replay throughput ==")
+    replay = replay_speed.main(["--minutes", minutes])
+    print("== estimator accuracy ==")
+    table = accuracy.main(["--seeds", str(seeds)])
+    out = repo_root() / "bench" / "results"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps(dict(info, plant=plant, replay=replay, accuracy=table), indent=1))
+    m = info["machine"]
+    md = [f"# Benchmark results\n",
+          f"Made by `./tools/bench` on {info['date']}, commit {info['commit']}, {m['cpu']} ({m['cores']} cores, "
+          f"load {m['load_1min_at_start']:.2f} at start).\n",
+          "## Speed\n",
+          f"- plant: {plant['simulated_s']:.0f} s of driving written to a log in {plant['wall_s']:.1f} s on one core: "
+          f"**{plant['speedup']:.0f}x real time** (target >= 60x)",
+          f"- replay: {replay['messages']} messages, {replay['runs']} runs on one core: median "
+          f"**{replay['median_msgs_per_s']:,.0f} msg/s** (min {replay['min_msgs_per_s']:,.0f}, max "
+          f"{replay['max_msgs_per_s']:,.0f}); target >= 500,000\n",
+          "## Estimator accuracy\n", accuracy.format_table(table, seeds)]
+    (out / "results.md").write_text("\n".join(md) + "\n")
+    print(f"\nwrote {out / 'results.md'} and {out / 'results.json'}")
+
+
+if __name__ == "__main__":
+    main()
