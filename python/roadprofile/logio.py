@@ -28,6 +28,29 @@ class LogContents:
         return self.messages.get(name, [])
 
 
+LCM_SYNC = 0xEDA1DA01
+
+
+def intact_length(path: str) -> int:
+    """Bytes of the log that form whole events (sync word, header, channel, data); a damaged or
+    truncated log is shorter than its file."""
+    import mmap
+    import struct
+    size = os.path.getsize(path)
+    if size == 0:
+        return 0
+    with open(path, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as m:
+        off = 0
+        head = struct.Struct(">IqqII")
+        while off + head.size <= size:
+            sync, _, _, chan_len, data_len = head.unpack_from(m, off)
+            end = off + head.size + chan_len + data_len
+            if sync != LCM_SYNC or chan_len > 4096 or end > size:
+                break
+            off = end
+        return off
+
+
 def read_log(path: str, channels: set[str] | None = None) -> LogContents:
     import lcm
     if not os.path.exists(path):
@@ -43,7 +66,6 @@ def read_log(path: str, channels: set[str] | None = None) -> LogContents:
             try:
                 ev = log.read_next_event()
             except (OSError, ValueError, RuntimeError):
-                out.damaged_at_byte = log.tell()
                 break
             if ev is None:
                 break
@@ -57,10 +79,10 @@ def read_log(path: str, channels: set[str] | None = None) -> LogContents:
             out.messages.setdefault(ev.channel, []).append(m)
             out.arrival.setdefault(ev.channel, []).append(ev.timestamp)
     finally:
-        pos = log.tell()
         log.close()
-    if out.damaged_at_byte is None and pos < out.size_bytes:
-        out.damaged_at_byte = pos
+    intact = intact_length(path)
+    if intact < out.size_bytes:
+        out.damaged_at_byte = intact
     return out
 
 

@@ -1,0 +1,165 @@
+"""`roadprofile spy`: watch the bus.
+
+- default: lcm-spy (the GUI) with the project's Java types on its classpath, so every channel is
+  decoded; with --log FILE the log is played onto a private bus (lcm-logplayer) for it;
+- --text: a terminal table for a headless in-car PC over ssh: per channel the rate, count, last
+  utime and the last message's key fields, with a warning when a channel runs below its
+  configured rate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections import deque
+
+from roadprofile.lcm_util import DecodeError, decode_any, isolated_url, lcm_env, real_lcm_binary, types_jar
+
+
+def add_parser(sub):
+    p = sub.add_parser("spy", help="watch the bus: lcm-spy with our types, or a terminal table (--text)",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--text", action="store_true", help="terminal table instead of the lcm-spy window")
+    p.add_argument("--log", metavar="FILE", help="spy on a recorded log (played with lcm-logplayer)")
+    p.add_argument("--lcm-url", help="LCM URL (default: estimator.lcm_url of the config)")
+    p.add_argument("--config", help="config with the expected channel rates (default: the paper's)")
+    p.add_argument("--duration-s", type=float, help="--text: stop after this long and print the table once")
+    p.add_argument("--speed", type=float, default=1.0, help="--log: playback speed")
+    p.set_defaults(run=run)
+    return p
+
+
+def expected_rates(cfg) -> dict:
+    s, e = cfg.sensors, cfg.estimator
+    rates = {s["imu_channel"]: s["rate_hz"], s["corner_accel_channel"]: s["rate_hz"], s["speed_channel"]: s["speed_rate_hz"],
+             e["preview_channel"]: e["preview_rate_hz"], e["status_channel"]: e["status_rate_hz"], "SIM_TRUTH": s["rate_hz"]}
+    for l in cfg.lasers:
+        rates[l["channel"]] = s["rate_hz"]
+    rates[e["profile_channel"]] = s["rate_hz"] * len(cfg.lasers)
+    return rates
+
+
+def key_fields(m) -> str:
+    name = type(m).__name__
+    if name == "laser_height_t":
+        return f"{m.sensor_id} d={m.distance_m:.4f} m valid={m.valid}"
+    if name == "imu_t":
+        return f"f_z={m.accel_mps2[2]:.3f} m/s2 pitch rate={m.gyro_radps[1]:+.4f} rad/s"
+    if name == "corner_accel_t":
+        return "body " + " ".join(f"{v:.2f}" for v in m.body_mps2)
+    if name == "vehicle_speed_t":
+        return f"v={m.speed_mps:.2f} m/s valid={m.valid}"
+    if name == "road_profile_t":
+        return f"{m.sensor_id} x={m.distance_m:.2f} m h={1e3 * m.height_m:+.1f} mm valid={m.valid}"
+    if name == "road_preview_t":
+        return f"axle at {m.front_axle_distance_m:.2f} m, {sum(m.valid)}/{m.num_points} points valid"
+    if name == "estimator_status_t":
+        states = ["STARTING", "OK", "DEGRADED", "STOPPED"]
+        return f"{states[m.state] if 0 <= m.state < 4 else m.state} faults=0x{m.fault_flags:x} mode={m.mode}"
+    if name == "sim_truth_t":
+        return f"axle at {m.front_axle_distance_m:.2f} m heave={1e3 * m.body_heave_m:+.1f} mm"
+    return name
+
+
+class ChannelTable:
+    """Counts and rates per channel (rates over the last `window_s` of arrival time)."""
+
+    def __init__(self, expected: dict, window_s: float = 2.0):
+        self.expected = expected
+        self.window = window_s
+        self.arrivals: dict[str, deque] = {}
+        self.count: dict[str, int] = {}
+        self.last: dict[str, str] = {}
+        self.last_utime: dict[str, int] = {}
+        self.bad: dict[str, int] = {}
+
+    def on_message(self, channel: str, data: bytes, now: float):
+        self.count[channel] = self.count.get(channel, 0) + 1
+        q = self.arrivals.setdefault(channel, deque())
+        q.append(now)
+        try:
+            m = decode_any(data)
+            self.last[channel] = key_fields(m)
+            self.last_utime[channel] = getattr(m, "utime", 0)
+        except DecodeError as exc:
+            self.bad[channel] = self.bad.get(channel, 0) + 1
+            self.last[channel] = f"undecodable: {exc}"
+
+    def rate(self, channel: str, now: float) -> float:
+        q = self.arrivals.get(channel, deque())
+        while q and q[0] < now - self.window:
+            q.popleft()
+        return len(q) / self.window
+
+    def render(self, now: float) -> str:
+        lines = [f"{'channel':18s} {'rate Hz':>8s} {'count':>8s} {'last utime':>17s}  last message",
+                 "-" * 100]
+        warnings = []
+        for ch in sorted(set(self.count) | set(self.expected)):
+            r = self.rate(ch, now)
+            want = self.expected.get(ch)
+            flag = ""
+            if want and ch in self.count and r < 0.8 * want:
+                flag = " !"
+                warnings.append(f"WARNING: {ch} at {r:.1f} Hz, expected {want:g} Hz")
+            if ch not in self.count:
+                if want and ch not in ("SIM_TRUTH",):
+                    warnings.append(f"WARNING: {ch} silent (expected {want:g} Hz)")
+                continue
+            lines.append(f"{ch:18s} {r:8.1f}{flag:2s}{self.count[ch]:7d} {self.last_utime.get(ch, 0):17d}  "
+                         f"{self.last.get(ch, '')}")
+        return "\n".join(lines + [""] + warnings)
+
+
+def run_text(url: str, expected: dict, duration_s: float | None) -> int:
+    import lcm
+    lc = lcm.LCM(url)
+    table = ChannelTable(expected)
+    lc.subscribe(".*", lambda ch, data: table.on_message(ch, data, time.monotonic()))
+    t0 = last_draw = time.monotonic()
+    interactive = sys.stdout.isatty() and duration_s is None
+    try:
+        while duration_s is None or time.monotonic() - t0 < duration_s:
+            lc.handle_timeout(100)
+            now = time.monotonic()
+            if interactive and now - last_draw > 0.5:
+                sys.stdout.write("\x1b[H\x1b[2J" + f"roadprofile spy on {url}  (Ctrl-C quits)\n\n" + table.render(now) + "\n")
+                sys.stdout.flush()
+                last_draw = now
+    except KeyboardInterrupt:
+        pass
+    print(table.render(time.monotonic()))
+    return 0
+
+
+def run(args) -> int:
+    from roadprofile.config import Config
+    cfg = Config(args.config)
+    url = args.lcm_url or cfg.estimator["lcm_url"]
+    player = None
+    if args.log:
+        if not os.path.exists(args.log):
+            print(f"roadprofile spy: {args.log}: no such file", file=sys.stderr)
+            return 2
+        url = args.lcm_url or isolated_url()
+        player = subprocess.Popen([real_lcm_binary("lcm-logplayer"), f"--lcm-url={url}", f"--speed={args.speed}", args.log],
+                                  start_new_session=True, env=lcm_env())
+    try:
+        if args.text:
+            return run_text(url, expected_rates(cfg), args.duration_s)
+        jar = types_jar()
+        if not os.path.exists(jar):
+            print(f"roadprofile spy: {jar} not found: build first (./tools/test)", file=sys.stderr)
+            return 2
+        env = dict(lcm_env(), CLASSPATH=jar)
+        return subprocess.call([real_lcm_binary("lcm-spy"), f"--lcm-url={url}"], env=env)
+    except KeyboardInterrupt:
+        return 130
+    finally:
+        if player is not None and player.poll() is None:
+            os.killpg(player.pid, signal.SIGINT)
+            player.wait(5)

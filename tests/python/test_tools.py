@@ -1,0 +1,117 @@
+"""The test-day tools against a live plant on the bus (headless) and against logs: the text spy
+reports the right rates, the live view redraws at 10 Hz or more, plot writes its figures and its
+summary matches an independent computation, and bad files give clear errors."""
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from roadprofile.lcm_util import lcm_env
+
+
+@pytest.fixture
+def live_bus(bus_url, bin_dir):
+    """Plant (real time, 6 s) and estimator running on a private bus."""
+    est = subprocess.Popen([str(bin_dir / "roadprofile-estimator"), "--quiet", "--lcm-url", bus_url],
+                           start_new_session=True, env=lcm_env())
+    plant = subprocess.Popen([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--lcm-url", bus_url,
+                              "--road", "bump", "--bump-at-m", "20", "--speed-kph", "30", "--duration-s", "6"],
+                             start_new_session=True)
+    time.sleep(0.5)
+    yield bus_url
+    for p in (plant, est):
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGINT)
+        p.wait(10)
+
+
+def test_text_spy_reports_the_channel_rates(live_bus):
+    out = subprocess.run([sys.executable, "-m", "roadprofile.cli", "spy", "--text", "--lcm-url", live_bus,
+                          "--duration-s", "3"], capture_output=True, text=True, timeout=30).stdout
+    rates = {m.group(1): float(m.group(2)) for m in re.finditer(r"^(\S+)\s+([\d.]+)", out, re.M)}
+    for ch in ("IMU", "LASER_1", "LASER_2", "CORNER_ACCEL", "SIM_TRUTH"):
+        assert abs(rates[ch] - 200) < 20, (ch, out)
+    assert abs(rates["VEHICLE_SPEED"] - 5) < 1.5, out
+    assert abs(rates["ROAD_PROFILE"] - 400) < 40, out
+    assert abs(rates["ROAD_PREVIEW"] - 50) < 8, out
+    assert "LASER_1 d=0.4" in out  # key fields of the last message
+
+
+def test_text_spy_warns_when_a_channel_is_slow_or_silent(bus_url):
+    import lcm
+    import roadprofile as rp
+    spy = subprocess.Popen([sys.executable, "-m", "roadprofile.cli", "spy", "--text", "--lcm-url", bus_url,
+                            "--duration-s", "2.5"], stdout=subprocess.PIPE, text=True)
+    time.sleep(0.5)
+    lc = lcm.LCM(bus_url)
+    m = rp.imu_t()
+    for i in range(40):  # 20 Hz instead of 200 Hz
+        m.utime = i
+        lc.publish("IMU", m.encode())
+        time.sleep(0.05)
+    out = spy.communicate(timeout=20)[0]
+    assert "WARNING: IMU at" in out and "expected 200 Hz" in out
+    assert "WARNING: LASER_1 silent" in out
+
+
+def test_live_view_redraws_at_10_hz_or_more_headless(live_bus, tmp_path):
+    png = tmp_path / "live.png"
+    r = subprocess.run([sys.executable, "-m", "roadprofile.cli", "plot", "--live", "--lcm-url", live_bus,
+                        "--duration-s", "3", "--save", str(png)], capture_output=True, text=True, timeout=60,
+                       env=dict(os.environ, DISPLAY=""))
+    hz = float(re.search(r"\(([\d.]+) Hz\)", r.stderr).group(1))
+    assert hz >= 10.0, r.stderr
+    assert png.stat().st_size > 10000
+
+
+def test_plot_writes_figures_and_its_summary_matches_an_independent_computation(bin_dir, sim_log, tmp_path):
+    import lcm
+    from roadprofile.lcm_util import decode_any
+    log = sim_log("bump30_11", "--road", "bump", "--speed-kph", "30", "--seed", "11")
+    out = tmp_path / "est.lcmlog"
+    subprocess.run([str(bin_dir / "roadprofile-estimator"), "--quiet", "--replay", str(log), "--output", str(out)],
+                   check=True, env=lcm_env())
+    r = subprocess.run([sys.executable, "-m", "roadprofile.cli", "plot", str(out), "--out", str(tmp_path / "fig"),
+                        "--bump-at-m", "30"], capture_output=True, text=True, check=True)
+    for name in ("profile_vs_time", "profile_vs_distance", "body_motion", "preview", "status"):
+        assert (tmp_path / "fig" / f"{name}.png").stat().st_size > 20000
+    # Independent bump height from the raw messages: max over the bump minus the level before it.
+    truth, prof = {}, []
+    for e in lcm.EventLog(str(out), "r"):
+        if e.channel == "SIM_TRUTH":
+            m = decode_any(e.data)
+            truth[m.utime] = m
+        elif e.channel == "ROAD_PROFILE":
+            prof.append(decode_any(e.data))
+    pts = [(truth[p.utime].lasers[0].footprint_distance_m, p.height_m, truth[p.utime].lasers[0].road_height_m)
+           for p in prof if p.sensor_id == "LASER_1" and p.valid]
+    x, h, z = np.array(pts).T
+    on, base = (x >= 30) & (x <= 30.35), (x > 29) & (x < 30)
+    err = abs((h[on].max() - np.median(h[base])) - (z[on].max() - np.median(z[base]))) * 1e3
+    line = next(l for l in r.stdout.splitlines() if l.startswith("LASER_1"))
+    assert float(line.split()[6]) == pytest.approx(err, abs=0.006)
+
+
+def test_plot_gives_clear_errors_for_bad_files(tmp_path, sim_log):
+    junk = tmp_path / "junk.lcmlog"
+    junk.write_bytes(b"this is not a log" * 10)
+    r = subprocess.run([sys.executable, "-m", "roadprofile.cli", "plot", str(junk)], capture_output=True, text=True)
+    assert r.returncode == 2 and "not an LCM log" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "roadprofile.cli", "plot", str(tmp_path / "none.lcmlog")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "no such file" in r.stderr
+    log = sim_log("bump30_11", "--road", "bump", "--speed-kph", "30", "--seed", "11")
+    cut = tmp_path / "cut.lcmlog"
+    data = log.read_bytes()
+    cut.write_bytes(data[: len(data) // 2 + 5])
+    r = subprocess.run([sys.executable, "-m", "roadprofile.cli", "plot", str(cut), "--out", str(tmp_path / "f")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and "truncated or damaged at byte" in r.stderr
+    assert (tmp_path / "f" / "profile_vs_time.png").exists() is False  # no ROAD_PROFILE in a raw sim log
+    assert "replay it through" in r.stderr
