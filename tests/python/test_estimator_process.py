@@ -98,6 +98,7 @@ def test_python_module_gives_the_same_numbers_as_the_replay(bin_dir, sim_log, tm
 
 
 def test_live_on_lcm_gives_the_same_numbers_as_replay(bin_dir, tmp_path, bus_url):
+    bus_url += "&recv_buf_size=4194304"  # fewer drops on a busy machine
     rec = tmp_path / "live.lcmlog"
     logger = subprocess.Popen([real_lcm_binary("lcm-logger"), "-q", "-f", f"--lcm-url={bus_url}", str(rec)],
                               start_new_session=True, env=lcm_env())
@@ -106,30 +107,39 @@ def test_live_on_lcm_gives_the_same_numbers_as_replay(bin_dir, tmp_path, bus_url
     try:
         time.sleep(0.5)
         subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--lcm-url", bus_url, "--road", "bump",
-                        "--bump-at-m", "8", "--speed-kph", "30", "--duration-s", "2.5", "--rate", "2"], check=True)
+                        "--bump-at-m", "8", "--speed-kph", "30", "--duration-s", "2.5"], check=True)
         time.sleep(0.5)
     finally:
         for p in (est, logger):
             os.killpg(p.pid, signal.SIGINT)
             p.wait(10)
     assert est.returncode == 0  # clean exit on SIGINT
-    live = [decode_any(e.data) for e in lcm.EventLog(str(rec), "r") if e.channel == "ROAD_PROFILE"]
+    events = list(lcm.EventLog(str(rec), "r"))
+    live = [decode_any(e.data) for e in events if e.channel == "ROAD_PROFILE"]
     # Replay the inputs exactly as they were received.
     inputs = tmp_path / "inputs.lcmlog"
     w = lcm.EventLog(str(inputs), "w", overwrite=True)
-    for e in lcm.EventLog(str(rec), "r"):
+    for e in events:
         if e.channel not in ("ROAD_PROFILE", "ROAD_PREVIEW", "ESTIMATOR_STATUS"):
             w.write_event(e.timestamp, e.channel, e.data)
     w.close()
     out = tmp_path / "replayed.lcmlog"
     assert replay(bin_dir, inputs, out).returncode == 0
-    again = [decode_any(d) for d in channel_bytes(out, "ROAD_PROFILE")]
-    # UDP may lose a packet on a loaded machine; every point that made it must be identical.
-    assert len(again) == 2 * 500
-    assert len(live) >= 0.95 * len(again)
-    replayed = {(p.sensor_id, p.utime): (p.height_m, p.distance_m, p.valid) for p in again}
-    for p in live:
-        assert replayed[(p.sensor_id, p.utime)] == (p.height_m, p.distance_m, p.valid)
+    again = {(p.sensor_id, p.utime): (p.height_m, p.distance_m, p.valid)
+             for p in (decode_any(d) for d in channel_bytes(out, "ROAD_PROFILE"))}
+    # UDP can lose a packet on a busy machine, and the logger and the estimator lose different
+    # ones. Up to the first sensor sample the logger missed, both saw the same inputs: there
+    # every point must be identical.
+    sensor_utimes = {}
+    for e in events:
+        if e.channel in ("IMU", "CORNER_ACCEL", "LASER_1", "LASER_2"):
+            sensor_utimes.setdefault(e.channel, []).append(decode_any(e.data).utime)
+    first_gap = min((u[i] for u in sensor_utimes.values() for i in range(1, len(u)) if u[i] - u[i - 1] > 5000),
+                    default=None)
+    compared = [p for p in live if first_gap is None or p.utime < first_gap - 5000]
+    assert len(compared) >= 0.9 * 2 * 500, f"only {len(compared)} points before the first lost input"
+    for p in compared:
+        assert again[(p.sensor_id, p.utime)] == (p.height_m, p.distance_m, p.valid)
 
 
 def test_garbage_and_wrong_types_on_input_channels_are_counted_not_fatal(bin_dir, sim_log, tmp_path):
