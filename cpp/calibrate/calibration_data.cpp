@@ -1,0 +1,89 @@
+#include "calibrate/calibration_data.hpp"
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <cstdio>
+#include <stdexcept>
+
+#include "core/estimator.hpp"
+#include "estimator/message_codec.hpp"
+
+namespace roadprofile::calib {
+
+PassData extract_pass(const SystemConfig& config, const std::string& path, int laser1, int laser2) {
+  FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw std::runtime_error(path + ": cannot open");
+  std::fseek(f, 0, SEEK_END);
+  const long size = std::ftell(f);
+  std::fclose(f);
+  lcm::LogFile log(path, "r");
+  if (!log.good()) throw std::runtime_error(path + ": not an LCM log");
+
+  SystemConfig one = config;  // the estimator sees laser 1 only
+  one.lasers = {config.lasers[static_cast<size_t>(laser1)]};
+  Estimator est(one);
+  const std::string ch1 = config.lasers[static_cast<size_t>(laser1)].channel;
+  const std::string ch2 = config.lasers[static_cast<size_t>(laser2)].channel;
+  const LaserParams& l2 = config.lasers[static_cast<size_t>(laser2)];
+  PassData out;
+  out.log_path = path;
+  double speed_sum = 0.0;
+  long good_end = 0;
+  struct Pending { int64_t utime; double d; };
+  std::vector<Pending> pending2;  // laser-2 samples waiting for the body state after them
+  auto resolve = [&](bool all) {
+    size_t kept = 0;
+    for (const Pending& p : pending2) {
+      BodyState b, b1;
+      // The body rates come from the states 10 ms either side, so wait until they exist.
+      if (!all && p.utime + 10000 > est.newest_utime()) { pending2[kept++] = p; continue; }
+      if (est.body_state_at(p.utime, &b) && est.body_state_at(p.utime + 10000, &b1) && b.valid && !b.stopped) {
+        BodyState b0;
+        if (!est.body_state_at(p.utime - 10000, &b0)) b0 = b;
+        const double dt = (b1.utime - b0.utime) * 1e-6;
+        out.laser2.push_back({p.d, b.heave_m, b.pitch_rad, b.distance_m, (b1.heave_m - b0.heave_m) / dt,
+                              (b1.pitch_rad - b0.pitch_rad) / dt, b.speed_mps});
+        speed_sum += b.speed_mps;
+      } else {
+        ++out.laser2_invalid;
+      }
+    }
+    pending2.resize(kept);
+  };
+  while (const lcm::LogEvent* ev = log.readNextEvent()) {
+    good_end = std::ftell(log.getFilePtr());
+    const std::string& ch = ev->channel;
+    if (ch == config.sensors.imu_channel) {
+      ImuSample s;
+      if (decode_imu(ev->data, ev->datalen, &s)) est.add_imu(s);
+    } else if (ch == config.sensors.corner_accel_channel) {
+      CornerAccelSample s;
+      if (decode_corner_accel(ev->data, ev->datalen, &s)) est.add_corner_accel(s);
+    } else if (ch == config.sensors.speed_channel) {
+      SpeedSample s;
+      if (decode_speed(ev->data, ev->datalen, &s)) est.add_speed(s);
+    } else if (ch == ch1) {
+      LaserSample s;
+      ProfilePoint p;
+      if (decode_laser(ev->data, ev->datalen, 0, &s) && est.add_laser(s, &p) == InputResult::kAccepted && p.valid) {
+        out.laser1_x_m.push_back(p.distance_m);
+        out.laser1_h_m.push_back(p.height_m);
+      }
+    } else if (ch == ch2) {
+      LaserSample s;
+      if (decode_laser(ev->data, ev->datalen, 1, &s)) {
+        if (s.valid && s.distance_m >= l2.range_min_m && s.distance_m <= l2.range_max_m)
+          pending2.push_back({s.utime, s.distance_m});
+        else
+          ++out.laser2_invalid;
+      }
+    }
+    resolve(false);
+  }
+  resolve(true);
+  if (good_end < size) out.damaged_at_byte = good_end;
+  out.mean_speed_mps = out.laser2.empty() ? 0.0 : speed_sum / static_cast<double>(out.laser2.size());
+  return out;
+}
+
+}  // namespace roadprofile::calib

@@ -1,0 +1,33 @@
+// What the calibration needs from one log: laser 1's compensated profile (from the estimator core
+// run with laser 1 alone, so that the body estimate does not depend on laser 2's unknown
+// geometry) and, for every laser-2 sample, its raw distance with the body state at its instant.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/params.hpp"
+
+namespace roadprofile::calib {
+
+struct Laser2Sample {
+  double distance_m;           // raw distance along the beam
+  double heave_m, pitch_rad;   // body state at the sample's instant
+  double axle_m;               // front axle path position
+  double heave_rate_mps, pitch_rate_radps, speed_mps;  // for the time-offset parameter
+};
+
+struct PassData {
+  std::string log_path;
+  std::vector<double> laser1_x_m, laser1_h_m;  // laser 1's valid profile points, path order
+  std::vector<Laser2Sample> laser2;            // valid laser-2 samples with a body state
+  size_t laser2_invalid = 0;                   // flagged invalid, out of range, or no body state
+  double mean_speed_mps = 0.0;
+  long damaged_at_byte = -1;                   // the log ended early here, if it did
+};
+
+// Reads one log. `laser1` and `laser2` index config.lasers. Throws std::runtime_error with a
+// one-line reason for a file that cannot be read.
+PassData extract_pass(const SystemConfig& config, const std::string& log_path, int laser1, int laser2);
+
+}  // namespace roadprofile::calib

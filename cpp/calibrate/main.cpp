@@ -1,0 +1,140 @@
+// roadprofile-calibrate: solves laser 2's mount angle, position, height (and the laser/IMU time
+// offset, when the data can separate it) from both lasers' views of the same bump.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "calibrate/calibrator.hpp"
+#include "config/config_loader.hpp"
+
+using namespace roadprofile;
+using namespace roadprofile::calib;
+
+namespace {
+
+const char* kUsage = R"(usage: roadprofile-calibrate [options] LOG [LOG ...]
+
+Finds the geometry of a laser (by default the config's second) that makes its compensated profile
+agree with the reference laser's (the first), which sees the same road a moment earlier or later.
+Give one or more logs of driving over a bump; passes at different speeds also determine the time
+offset between the laser stream and the IMU.
+
+options:
+  --config FILE          YAML config with the nominal geometry and its uncertainties
+                         (default: config/paper_halfcar.yaml of this checkout)
+  --output-config FILE   write the calibrated config here (default: calibrated.yaml)
+  --summary FILE         also write the summary here
+  --csv FILE             profiles before/after and residuals, for `roadprofile plot-calibration`
+  --laser ID             the laser to calibrate (default: the config's second)
+  --no-time-offset       never solve the time offset
+  --quiet                no progress
+  --help                 this text
+
+Exit codes: 0 calibrated; 2 refused (one line says why: no bump, a standing car, a laser invalid
+throughout, too few samples, no convergence, an unreadable log) or bad arguments.
+)";
+
+int refuse(const std::string& why) {
+  std::cerr << "roadprofile-calibrate: refused: " << why << "\n";
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string config_path = std::string(RP_SOURCE_DIR) + "/config/paper_halfcar.yaml";
+  std::string out_config = "calibrated.yaml", summary_path, csv_path, laser_id;
+  std::vector<std::string> logs;
+  CalibrationOptions opt;
+  bool quiet = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) { std::cerr << "roadprofile-calibrate: " << a << " needs a value\n"; std::exit(2); }
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") { std::cout << kUsage; return 0; }
+    else if (a == "--config") config_path = value();
+    else if (a == "--output-config") out_config = value();
+    else if (a == "--summary") summary_path = value();
+    else if (a == "--csv") csv_path = value();
+    else if (a == "--laser") laser_id = value();
+    else if (a == "--no-time-offset") opt.solve_time_offset = false;
+    else if (a == "--quiet") quiet = true;
+    else if (!a.empty() && a[0] == '-') { std::cerr << "roadprofile-calibrate: unknown option " << a << "\n" << kUsage; return 2; }
+    else logs.push_back(a);
+  }
+  if (logs.empty()) { std::cerr << kUsage; return 2; }
+  SystemConfig config;
+  try {
+    config = load_config(config_path);
+  } catch (const ConfigError& e) {
+    std::cerr << "roadprofile-calibrate: " << e.what() << "\n";
+    return 2;
+  }
+  if (config.lasers.size() < 2) return refuse(config_path + " has one laser: calibration needs two");
+  int laser2 = 1;
+  if (!laser_id.empty()) {
+    laser2 = -1;
+    for (size_t i = 0; i < config.lasers.size(); ++i)
+      if (config.lasers[i].sensor_id == laser_id) laser2 = static_cast<int>(i);
+    if (laser2 <= 0) return refuse("--laser " + laser_id + " is not a laser of the config other than the first");
+  }
+  std::vector<PassData> passes;
+  for (size_t i = 0; i < logs.size(); ++i) {
+    if (!quiet) std::fprintf(stderr, "[%zu/%zu] reading %s\n", i + 1, logs.size(), logs[i].c_str());
+    try {
+      passes.push_back(extract_pass(config, logs[i], 0, laser2));
+    } catch (const std::exception& e) {
+      return refuse(e.what());
+    }
+    const PassData& p = passes.back();
+    if (p.damaged_at_byte >= 0)
+      std::fprintf(stderr, "roadprofile-calibrate: warning: %s is truncated or damaged at byte %ld; using what comes before\n",
+                   logs[i].c_str(), p.damaged_at_byte);
+    if (!quiet)
+      std::fprintf(stderr, "      %zu laser-1 points, %zu laser-2 samples (%zu invalid), %.1f km/h\n", p.laser1_x_m.size(),
+                   p.laser2.size(), p.laser2_invalid, 3.6 * p.mean_speed_mps);
+  }
+  const CalibrationResult r = calibrate(config, passes, laser2, opt);
+  const std::string text = summary(r, config.lasers[static_cast<size_t>(laser2)].sensor_id);
+  if (!r.ok) return refuse(r.refusal);
+  std::cout << text;
+  if (!summary_path.empty()) std::ofstream(summary_path) << text;
+  const SystemConfig calibrated = calibrated_config(config, laser2, r);
+  {
+    std::ofstream f(out_config);
+    if (!f) return refuse("cannot write " + out_config);
+    std::string comment = "Calibrated by roadprofile-calibrate from";
+    for (const std::string& l : logs) comment += " " + l;
+    comment += "\n" + text;
+    f << to_yaml(calibrated, comment);
+  }
+  std::cout << "calibrated config: " << out_config << "\n";
+  if (!csv_path.empty()) {
+    std::ofstream f(csv_path);
+    f << "pass,kind,x_m,height_m\n";
+    for (size_t k = 0; k < passes.size(); ++k) {
+      const PassData& p = passes[k];
+      for (size_t i = 0; i < p.laser1_x_m.size(); ++i) f << k << ",laser1," << p.laser1_x_m[i] << "," << p.laser1_h_m[i] << "\n";
+      const LaserParams& l = config.lasers[static_cast<size_t>(laser2)];
+      for (int which = 0; which < 2; ++which) {
+        const auto& q = which == 0 ? r.nominal : r.solved;
+        for (const Laser2Sample& s : p.laser2) {
+          const double lf = config.vehicle.cg_to_front_axle_m, hcg = config.vehicle.cg_height_m;
+          const double th = s.pitch_rad + s.pitch_rate_radps * q[3];
+          const double bx = lf + q[1], bz = q[2] - hcg;
+          const double mz = hcg + s.heave_m + s.heave_rate_mps * q[3] - bx * std::sin(th) + bz * std::cos(th);
+          const double x = s.axle_m + s.speed_mps * q[3] - lf + bx * std::cos(th) + bz * std::sin(th) + s.distance_m * std::sin(q[0] - th);
+          f << k << (which == 0 ? ",laser2_before," : ",laser2_after,") << x << "," << mz - s.distance_m * std::cos(q[0] - th) << "\n";
+        }
+        (void)l;
+      }
+    }
+    std::cout << "profiles: " << csv_path << "\n";
+  }
+  return 0;
+}
