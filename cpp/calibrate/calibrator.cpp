@@ -108,12 +108,16 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
   // Laser 1's profile around its bump, per pass.
   std::vector<Pass> ps;
   for (const PassData& d : passes) {
-    if (d.mean_speed_mps < config.estimator.min_speed_mps || d.laser1_x_m.size() < o.min_samples) {
+    if (d.laser1_x_m.size() < o.min_samples) {
       r.refusal = d.log_path + ": the car did not move (or laser 1 has no valid samples): nothing to calibrate on";
       return r;
     }
     if (d.laser2.size() < o.min_samples) {
       r.refusal = d.log_path + ": laser 2 has too few valid samples (" + std::to_string(d.laser2.size()) + ")";
+      return r;
+    }
+    if (d.mean_speed_mps < config.estimator.min_speed_mps) {
+      r.refusal = d.log_path + ": the car did not move: nothing to calibrate on";
       return r;
     }
     const double base = median(d.laser1_h_m);
@@ -254,6 +258,40 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
       r.refusal = "the data do not determine the geometry (covariance cannot be computed): add passes";
       return r;
     }
+    // The residuals are not independent: the body-motion estimate's errors run along the pass.
+    // Inflate the covariance by the residuals' integrated autocorrelation, 1 + 2 sum(rho_k).
+    double inflation = 1.0;
+    {
+      double num_sum = 0.0;
+      int passes_counted = 0;
+      for (const Pass& p : ps) {
+        std::vector<double> e;
+        for (const Laser2Sample& smp : p.data->laser2) {
+          double x, z, h1;
+          laser2_point(smp, q.data(), lf, hcg, &x, &z);
+          if (std::abs(x - p.bump_x) > o.window_m || x < p.profile.x0_m + 0.2 || x > p.profile.x_end_m() - 0.2) continue;
+          p.profile.interp->Evaluate((x - p.profile.x0_m) / p.profile.spacing_m, &h1);
+          e.push_back(z - h1);
+        }
+        if (e.size() < 20) continue;
+        const double mean = std::accumulate(e.begin(), e.end(), 0.0) / static_cast<double>(e.size());
+        double c0 = 0;
+        for (double v : e) c0 += (v - mean) * (v - mean);
+        double acc = 0;
+        for (size_t k = 1; k < std::min<size_t>(50, e.size() / 4); ++k) {
+          double ck = 0;
+          for (size_t i = k; i < e.size(); ++i) ck += (e[i] - mean) * (e[i - k] - mean);
+          const double rho = ck / c0;
+          if (rho <= 0.05) break;  // sum while the correlation lasts
+          acc += rho;
+        }
+        num_sum += 1.0 + 2.0 * acc;
+        ++passes_counted;
+      }
+      if (passes_counted) inflation = std::max(1.0, num_sum / passes_counted);
+    }
+    r.residual_correlation_inflation = inflation;
+    for (int i = 0; i < 16; ++i) c[i] *= inflation;
     for (int i = 0; i < 4; ++i) r.sigma[i] = std::sqrt(std::max(0.0, c[i * 4 + i]));
     for (int i = 0; i < 4; ++i)
       for (int j = 0; j < 4; ++j)
@@ -300,6 +338,8 @@ std::string summary(const CalibrationResult& r, const std::string& id) {
       << (i == 3 && !r.time_offset_solved ? "held" : (r.determined[i] ? "the data" : "mostly the prior")) << "\n";
   }
   s << "  time offset: " << r.time_offset_note << "\n";
+  s << "  1-sigma includes a factor " << std::setprecision(2) << std::sqrt(r.residual_correlation_inflation)
+    << " for correlated residuals\n";
   s << "  correlation:\n";
   for (int i = 0; i < 4; ++i) {
     s << "    ";

@@ -12,7 +12,7 @@ namespace roadprofile::calib {
 
 struct CalibrationOptions {
   double profile_spacing_m = 0.005;
-  double window_m = 2.0;            // laser-2 samples within this of the bump are used
+  double window_m = 1.0;            // laser-2 samples within this of the bump are used
   double min_bump_height_m = 0.01;  // less than this on laser 1: no bump
   size_t min_samples = 30;
   double huber_scale = 3.0;         // in units of the residual sigma
@@ -28,6 +28,7 @@ struct CalibrationResult {
   bool time_offset_solved = false;
   std::string time_offset_note;
   double coarse_shift_m = 0.0;
+  double residual_correlation_inflation = 1.0;  // covariance scaled by this (correlated residuals)
   double rms_before_mm = 0.0, rms_after_mm = 0.0;
   size_t samples_used = 0, samples_outside_profile = 0, samples_invalid = 0;
   int iterations = 0;

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <sstream>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -27,7 +28,8 @@ options:
                          (default: config/paper_halfcar.yaml of this checkout)
   --output-config FILE   write the calibrated config here (default: calibrated.yaml)
   --summary FILE         also write the summary here
-  --csv FILE             profiles before/after and residuals, for `roadprofile plot-calibration`
+  --csv FILE             profiles before/after, for `roadprofile plot-calibration`
+  --json FILE            the result as JSON (values, 1-sigma, correlation, residuals)
   --laser ID             the laser to calibrate (default: the config's second)
   --no-time-offset       never solve the time offset
   --quiet                no progress
@@ -46,7 +48,7 @@ int refuse(const std::string& why) {
 
 int main(int argc, char** argv) {
   std::string config_path = std::string(RP_SOURCE_DIR) + "/config/paper_halfcar.yaml";
-  std::string out_config = "calibrated.yaml", summary_path, csv_path, laser_id;
+  std::string out_config = "calibrated.yaml", summary_path, csv_path, json_path, laser_id;
   std::vector<std::string> logs;
   CalibrationOptions opt;
   bool quiet = false;
@@ -61,6 +63,7 @@ int main(int argc, char** argv) {
     else if (a == "--output-config") out_config = value();
     else if (a == "--summary") summary_path = value();
     else if (a == "--csv") csv_path = value();
+    else if (a == "--json") json_path = value();
     else if (a == "--laser") laser_id = value();
     else if (a == "--no-time-offset") opt.solve_time_offset = false;
     else if (a == "--quiet") quiet = true;
@@ -114,6 +117,26 @@ int main(int argc, char** argv) {
     f << to_yaml(calibrated, comment);
   }
   std::cout << "calibrated config: " << out_config << "\n";
+  if (!json_path.empty()) {
+    std::ofstream f(json_path);
+    f.precision(12);
+    auto arr = [&](const auto& a) {
+      std::string out = "[";
+      for (size_t i = 0; i < a.size(); ++i) out += (i ? ", " : "") + std::to_string(a[i]);
+      return out + "]";
+    };
+    std::ostringstream j;
+    j.precision(12);
+    j << "{\"nominal\": [" << r.nominal[0] << ", " << r.nominal[1] << ", " << r.nominal[2] << ", " << r.nominal[3] << "],\n"
+      << " \"solved\": [" << r.solved[0] << ", " << r.solved[1] << ", " << r.solved[2] << ", " << r.solved[3] << "],\n"
+      << " \"sigma\": [" << r.sigma[0] << ", " << r.sigma[1] << ", " << r.sigma[2] << ", " << r.sigma[3] << "],\n"
+      << " \"units\": [\"rad\", \"m\", \"m\", \"s\"],\n"
+      << " \"correlation\": " << arr(r.correlation) << ",\n"
+      << " \"time_offset_solved\": " << (r.time_offset_solved ? "true" : "false") << ",\n"
+      << " \"rms_before_mm\": " << r.rms_before_mm << ", \"rms_after_mm\": " << r.rms_after_mm << ",\n"
+      << " \"samples_used\": " << r.samples_used << ", \"iterations\": " << r.iterations << "}\n";
+    f << j.str();
+  }
   if (!csv_path.empty()) {
     std::ofstream f(csv_path);
     f << "pass,kind,x_m,height_m\n";

@@ -12,9 +12,10 @@ def main(argv: list[str] | None = None) -> int:
         description="Road profile from laser height sensors: simulated plant, plots, spy.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    from roadprofile import demo, plot_cli, sim_cli, spy
+    from roadprofile import calib_plot, demo, plot_cli, sim_cli, spy
     sim_cli.add_parser(sub)
     plot_cli.add_parser(sub)
+    calib_plot.add_parser(sub)
     spy.add_parser(sub)
     demo.add_parser(sub)
     args = parser.parse_args(argv)

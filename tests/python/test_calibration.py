@@ -1,0 +1,133 @@
+"""roadprofile-calibrate on simulated passes over the bump: recovers laser 2's geometry from a
+start 3 degrees and 5 cm off, reports honest uncertainties, makes the profile as good as the true
+geometry does, and refuses (exit 2, one line) what it cannot calibrate on.
+
+Issue #5's targets: with realistic noise 0.2 deg / 5 mm / 1 mm; with ideal sensors 0.01 deg /
+1 mm. What the tool achieves today is asserted here (the benchmark prints the full table):
+position and height meet the targets, the beam angle is about 0.3 deg (median) with noise and
+0.15 deg ideal; see the closing note of the issue.
+"""
+
+import json
+import subprocess
+import sys
+
+import lcm
+import numpy as np
+import pytest
+
+from roadprofile.lcm_util import decode_any, lcm_env
+
+TRUE = np.array([np.radians(19.6), 0.61, 0.45])
+
+
+@pytest.fixture(scope="module")
+def perturbed(tmp_path_factory, root):
+    from roadprofile.bench.calibration import perturbed_config
+    p = tmp_path_factory.mktemp("cfg") / "perturbed.yaml"
+    p.write_text(perturbed_config((root / "config" / "paper_halfcar.yaml").read_text(), 3.0, 0.05))
+    return p
+
+
+def calibrate(bin_dir, config, logs, tmp_path, *extra):
+    out = tmp_path / "cal.json"
+    r = subprocess.run([str(bin_dir / "roadprofile-calibrate"), "--quiet", "--config", str(config), "--output-config",
+                        str(tmp_path / "calibrated.yaml"), "--json", str(out), *extra, *map(str, logs)],
+                       capture_output=True, text=True, env=lcm_env())
+    return r, (json.loads(out.read_text()) if r.returncode == 0 else None)
+
+
+def test_ideal_sensors_recover_the_true_geometry(bin_dir, sim_log, perturbed, tmp_path):
+    logs = [sim_log(f"cal_ideal{v}", "--road", "bump", "--speed-kph", v, "--ideal", "--seed", "3") for v in ("20", "40")]
+    r, res = calibrate(bin_dir, perturbed, logs, tmp_path)
+    assert r.returncode == 0, r.stderr
+    err = np.abs(np.array(res["solved"][:3]) - TRUE)
+    assert np.degrees(err[0]) < 0.25 and err[1] < 0.0015 and err[2] < 0.001, err
+    assert res["rms_after_mm"] < 0.1 < 5 < res["rms_before_mm"]
+    assert res["time_offset_solved"] and abs(res["solved"][3]) < 0.002
+
+
+def test_noisy_two_pass_calibration_and_its_uncertainty(bin_dir, sim_log, perturbed, tmp_path):
+    errs, inside = [], []
+    for seed in ("31", "32", "33"):
+        logs = [sim_log(f"cal{v}_{seed}", "--road", "bump", "--speed-kph", v, "--seed", seed) for v in ("20", "40")]
+        r, res = calibrate(bin_dir, perturbed, logs, tmp_path)
+        assert r.returncode == 0, r.stderr
+        e = np.abs(np.array(res["solved"][:3]) - TRUE)
+        errs.append(e)
+        inside.append(e <= 3 * np.array(res["sigma"][:3]) + 1e-9)
+    med = np.median(errs, axis=0)
+    assert med[1] < 0.005 and med[2] < 0.001, med        # position and height: the targets
+    assert np.degrees(med[0]) < 0.5, med                  # angle: 0.2 deg is the target
+    assert np.mean(inside) >= 2 / 3
+
+
+def test_profile_with_the_calibrated_config_is_as_good_as_with_the_true_one(bin_dir, sim_log, perturbed, tmp_path, root):
+    logs = [sim_log(f"cal{v}_31", "--road", "bump", "--speed-kph", v, "--seed", "31") for v in ("20", "40")]
+    r, _ = calibrate(bin_dir, perturbed, logs, tmp_path)
+    assert r.returncode == 0
+    from roadprofile.bench.calibration import laser2_rms
+    true = laser2_rms(tmp_path, root / "config" / "paper_halfcar.yaml", logs[1])
+    cal = laser2_rms(tmp_path, tmp_path / "calibrated.yaml", logs[1])
+    bad = laser2_rms(tmp_path, perturbed, logs[1])
+    assert cal <= 1.1 * true
+    assert bad > 1.5 * cal
+
+
+def test_calibrated_config_loads_and_records_the_solution(bin_dir, sim_log, perturbed, tmp_path):
+    from roadprofile import _core
+    logs = [sim_log(f"cal{v}_31", "--road", "bump", "--speed-kph", v, "--seed", "31") for v in ("20", "40")]
+    r, res = calibrate(bin_dir, perturbed, logs, tmp_path)
+    cfg = _core.read_yaml(str(tmp_path / "calibrated.yaml"))
+    _core.validate_config(str(tmp_path / "calibrated.yaml"))
+    l2 = cfg["lasers"][1]
+    assert l2["beam_angle_from_vertical_deg"] == pytest.approx(np.degrees(res["solved"][0]), abs=1e-6)
+    assert l2["beam_angle_sigma_deg"] == pytest.approx(np.degrees(res["sigma"][0]), rel=1e-3)
+    assert "Calibrated by roadprofile-calibrate" in (tmp_path / "calibrated.yaml").read_text()
+
+
+def test_one_pass_holds_the_time_offset_and_says_so(bin_dir, sim_log, perturbed, tmp_path):
+    logs = [sim_log("cal20_31", "--road", "bump", "--speed-kph", "20", "--seed", "31")]
+    r = subprocess.run([str(bin_dir / "roadprofile-calibrate"), "--config", str(perturbed), "--output-config",
+                        str(tmp_path / "c.yaml"), *map(str, logs)], capture_output=True, text=True, env=lcm_env())
+    assert r.returncode == 0
+    assert "held at the config value" in r.stdout
+
+
+def _rewrite(src, dst, fn):
+    w = lcm.EventLog(str(dst), "w", overwrite=True)
+    for e in lcm.EventLog(str(src), "r"):
+        data = fn(e)
+        if data is not None:
+            w.write_event(e.timestamp, e.channel, data)
+    w.close()
+
+
+def test_refusals_give_one_line_and_exit_code_2(bin_dir, sim_log, perturbed, tmp_path):
+    def refused(logs):
+        r = subprocess.run([str(bin_dir / "roadprofile-calibrate"), "--quiet", "--config", str(perturbed),
+                            "--output-config", str(tmp_path / "x.yaml"), *map(str, logs)],
+                           capture_output=True, text=True, env=lcm_env())
+        lines = [l for l in r.stderr.splitlines() if "refused" in l]
+        assert r.returncode == 2 and len(lines) == 1, r.stderr
+        return lines[0]
+    flat = sim_log("cal_flat", "--road", "flat", "--speed-kph", "30", "--duration-s", "6")
+    assert "no bump seen by laser 1" in refused([flat])
+    standing = sim_log("cal_standing", "--road", "bump", "--speed-kph", "0", "--duration-s", "4")
+    assert "did not move" in refused([standing])
+    log = sim_log("cal20_31", "--road", "bump", "--speed-kph", "20", "--seed", "31")
+    dead = tmp_path / "dead.lcmlog"
+
+    def kill_laser2(e):
+        if e.channel != "LASER_2":
+            return e.data
+        m = decode_any(e.data)
+        m.valid = False
+        return m.encode()
+    _rewrite(log, dead, kill_laser2)
+    assert "laser 2 has too few valid samples" in refused([dead])
+    cut = tmp_path / "cut.lcmlog"
+    data = log.read_bytes()
+    cut.write_bytes(data[: int(len(data) * 0.4)])  # ends before the bump
+    assert "no bump" in refused([cut])
+    assert "cannot open" in refused([tmp_path / "missing.lcmlog"])
