@@ -48,3 +48,7 @@ target_link_libraries(rp_calibrate PUBLIC rp_core rp_estimator_node Ceres::ceres
 add_executable(roadprofile-calibrate calibrate/main.cpp)
 target_link_libraries(roadprofile-calibrate PRIVATE rp_calibrate rp_config)
 target_compile_definitions(roadprofile-calibrate PRIVATE RP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Benchmarks (separate from the tests).
+add_executable(rp-soak bench/soak.cpp)
+target_link_libraries(rp-soak PRIVATE rp_estimator_node)

@@ -10,12 +10,20 @@ constexpr int kBackwardsRunForRestart = 20;  // consecutive backwards samples = 
 constexpr double kSettleAfterGapS = 2.0;
 constexpr double kPreviewBehindAxleM = 3.5;  // kept behind the front axle (rear wheel + margin)
 
-bool finite3(const std::array<double, 3>& a) {
-  return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]);
+// Physical limits of the inputs: anything beyond is a fault, not a measurement (and finite but
+// absurd values, e.g. 1e200, would overflow the distance and the grid indices downstream).
+constexpr double kMaxAccelMps2 = 200.0;        // 20 g on the body and the IMU
+constexpr double kMaxWheelAccelMps2 = 1000.0;  // 100 g on an unsprung mass over a kerb
+constexpr double kMaxRateRadps = 35.0;         // 2000 deg/s
+constexpr int64_t kMaxUtime = int64_t{1} << 62;
+
+template <size_t N>
+bool within(const std::array<double, N>& a, double limit) {
+  for (double v : a)
+    if (!(std::abs(v) <= limit)) return false;  // also false for NaN
+  return true;
 }
-bool finite4(const std::array<double, 4>& a) {
-  return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]) && std::isfinite(a[3]);
-}
+bool sane_utime(int64_t t) { return t > 0 && t < kMaxUtime; }
 
 SpeedNoise speed_noise(const EstimatorParams& e) {
   return {e.gps_speed_sigma_mps, e.accel_noise_density_mps2_per_rthz, e.accel_bias_sigma_mps2,
@@ -88,7 +96,8 @@ void Estimator::restart(int64_t utime) {
 }
 
 InputResult Estimator::add_imu(const ImuSample& s) {
-  if (!finite3(s.accel_mps2) || !finite3(s.gyro_radps) || std::abs(s.accel_mps2[2]) > 200.0) return InputResult::kInvalid;
+  if (!within(s.accel_mps2, kMaxAccelMps2) || !within(s.gyro_radps, kMaxRateRadps) || !sane_utime(s.utime))
+    return InputResult::kInvalid;
   if (!monotonic(s.utime, &last_imu_utime_, &imu_backwards_)) return InputResult::kRejected;
   newest_utime_ = std::max(newest_utime_, s.utime);
   if (have_pending_imu_) flush_pending_imu();
@@ -103,7 +112,8 @@ InputResult Estimator::add_imu(const ImuSample& s) {
 }
 
 InputResult Estimator::add_corner_accel(const CornerAccelSample& s) {
-  if (!finite4(s.body_mps2) || !finite4(s.wheel_mps2)) return InputResult::kInvalid;
+  if (!within(s.body_mps2, kMaxAccelMps2) || !within(s.wheel_mps2, kMaxWheelAccelMps2) || !sane_utime(s.utime))
+    return InputResult::kInvalid;
   if (!monotonic(s.utime, &last_corner_utime_, &corner_backwards_)) return InputResult::kRejected;
   newest_utime_ = std::max(newest_utime_, s.utime);
   if (have_pending_imu_ && std::llabs(pending_imu_.utime - s.utime) < period_us_ / 2) {
@@ -193,7 +203,8 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
 }
 
 InputResult Estimator::add_speed(const SpeedSample& s) {
-  if (!s.valid || !std::isfinite(s.speed_mps) || s.speed_mps < 0.0 || s.speed_mps > 120.0) return InputResult::kInvalid;
+  if (!s.valid || !std::isfinite(s.speed_mps) || s.speed_mps < 0.0 || s.speed_mps > 120.0 || !sane_utime(s.utime))
+    return InputResult::kInvalid;
   if (!monotonic(s.utime, &last_speed_utime_, &speed_backwards_)) return InputResult::kRejected;
   if (newest_utime_ != INT64_MIN &&
       s.utime < newest_utime_ - static_cast<int64_t>(config_.estimator.reorder_window_s * 1e6))
@@ -211,6 +222,7 @@ InputResult Estimator::add_laser(const LaserSample& s, ProfilePoint* out) {
   if (s.laser_index < 0 || s.laser_index >= static_cast<int>(mounts_.size())) return InputResult::kInvalid;
   const size_t li = static_cast<size_t>(s.laser_index);
   const LaserParams& lp = config_.lasers[li];
+  if (!sane_utime(s.utime)) return InputResult::kInvalid;
   if (!monotonic(s.utime, &last_laser_utime_[li], &laser_backwards_[li])) return InputResult::kRejected;
   newest_utime_ = std::max(newest_utime_, s.utime);
   if (!s.valid || !std::isfinite(s.distance_m) || s.distance_m < lp.range_min_m || s.distance_m > lp.range_max_m) {

@@ -7,6 +7,7 @@ namespace roadprofile {
 
 namespace {
 constexpr double kMaxJoinGapM = 0.5;
+constexpr double kMaxDistanceM = 1e9;  // a million km: beyond, the grid index would overflow
 }
 
 PreviewMap::PreviewMap(double spacing_m, double span_m, int num_lasers)
@@ -28,6 +29,7 @@ void PreviewMap::put(int64_t index, double h) {
 }
 
 void PreviewMap::add(int laser, double x, double h) {
+  if (!(std::abs(x) < kMaxDistanceM) || !std::isfinite(h)) return;
   Last& last = last_[static_cast<size_t>(laser)];
   const int64_t k = static_cast<int64_t>(std::floor(x / spacing_));
   const int64_t k0 = static_cast<int64_t>(std::floor(last.x / spacing_));
@@ -45,6 +47,7 @@ void PreviewMap::add(int laser, double x, double h) {
 }
 
 bool PreviewMap::height_at(double x, double* height_m) const {
+  if (!(std::abs(x) < kMaxDistanceM)) return false;
   const int64_t k = static_cast<int64_t>(std::floor(x / spacing_));
   const int64_t n = static_cast<int64_t>(cells_.size());
   const Cell& c = cells_[static_cast<size_t>(((k % n) + n) % n)];

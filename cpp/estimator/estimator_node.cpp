@@ -100,6 +100,9 @@ void EstimatorNode::on_message(const std::string& channel, const void* data, int
 }
 
 void EstimatorNode::on_clock(int64_t arrival_utime) {
+  // A log's timestamps are data too: an absurd one (found by fuzzing: -9.2e18) must not overflow
+  // the status arithmetic. Such clock values are ignored.
+  if (arrival_utime <= 0 || arrival_utime > (int64_t{1} << 62)) return;
   if (next_status_utime_ == INT64_MIN || arrival_utime < last_status_utime_) {
     next_status_utime_ = arrival_utime + status_period_us_;
     last_status_utime_ = arrival_utime;

@@ -1,5 +1,7 @@
 #include "estimator/message_codec.hpp"
 
+#include <exception>
+
 #include "roadprofile/corner_accel_t.hpp"
 #include "roadprofile/estimator_status_t.hpp"
 #include "roadprofile/imu_t.hpp"
@@ -17,7 +19,13 @@ bool decode_exact(const void* data, int size, T* msg) {
   int64_t fp = 0;
   for (int i = 0; i < 8; ++i) fp = (fp << 8) | static_cast<const uint8_t*>(data)[i];
   if (fp != T::getHash()) return false;  // another type on this channel
-  return msg->decode(data, 0, size) == size;
+  try {
+    return msg->decode(data, 0, size) == size;
+  } catch (const std::exception&) {
+    // lcm-gen's decoders trust a string's length field: a corrupt (negative) one makes
+    // std::string throw. Found by fuzzing; such bytes are undecodable, not fatal.
+    return false;
+  }
 }
 
 template <typename T>

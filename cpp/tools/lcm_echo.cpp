@@ -27,7 +27,11 @@ namespace {
 template <typename T>
 std::optional<std::vector<uint8_t>> reencode_as(const void* data, int size) {
   T msg;
-  if (msg.decode(data, 0, size) != size) return std::nullopt;
+  try {
+    if (msg.decode(data, 0, size) != size) return std::nullopt;
+  } catch (const std::exception&) {  // a corrupt string length makes lcm-gen's decoder throw
+    return std::nullopt;
+  }
   std::vector<uint8_t> out(msg.getEncodedSize());
   if (msg.encode(out.data(), 0, static_cast<int>(out.size())) < 0) return std::nullopt;
   return out;

@@ -1,0 +1,88 @@
+"""Live latency and CPU of roadprofile-estimator on loopback: a simulated drive is published at
+real time; for every laser message the time from its publication to the arrival of its
+ROAD_PROFILE is measured (median, p99, max), and the estimator's CPU time over the run is read
+from /proc.
+
+    python -m roadprofile.bench.latency [--seconds 30]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import select
+import time
+
+import numpy as np
+
+from roadprofile.lcm_util import binary, decode_any, isolated_url, lcm_env
+
+
+def cpu_seconds(pid: int) -> float:
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def main(argv=None) -> dict:
+    import lcm
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--seconds", type=float, default=30.0)
+    a = p.parse_args(argv)
+    url = isolated_url() + "&recv_buf_size=4194304"
+    with tempfile.TemporaryDirectory() as tmp:
+        log = os.path.join(tmp, "drive.lcmlog")
+        subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", log, "--road", "iso-C",
+                        "--road-length-m", "1000", "--speed-kph", "50", "--duration-s", str(a.seconds)], check=True)
+        events = [(e.timestamp, e.channel, e.data) for e in lcm.EventLog(log, "r")]
+    est = subprocess.Popen([binary("roadprofile-estimator"), "--quiet", "--lcm-url", url], start_new_session=True,
+                           env=lcm_env())
+    time.sleep(0.5)
+    sent: dict = {}
+    got: dict = {}
+    rx = lcm.LCM(url)
+
+    def on_profile(ch, data):
+        m = decode_any(data)
+        got[(m.sensor_id, m.utime)] = time.perf_counter()
+    rx.subscribe("ROAD_PROFILE", on_profile)
+    tx = lcm.LCM(url)
+
+    def wait_until(t):
+        # Receive while waiting: one thread, so that the interpreter lock cannot delay either side.
+        while True:
+            left = t - time.perf_counter()
+            if left <= 0:
+                return
+            r, _, _ = select.select([rx.fileno()], [], [], min(left, 0.01))
+            if r:
+                rx.handle()
+    cpu0, wall0 = cpu_seconds(est.pid), time.perf_counter()
+    t_start, first = time.perf_counter(), events[0][0]
+    for ts, ch, data in events:
+        wait_until(t_start + (ts - first) / 1e6)
+        if ch in ("LASER_1", "LASER_2"):
+            m = decode_any(data)
+            sent[(m.sensor_id, m.utime)] = time.perf_counter()
+        tx.publish(ch, data)
+    wait_until(time.perf_counter() + 0.3)
+    cpu1, wall1 = cpu_seconds(est.pid), time.perf_counter()
+    os.killpg(est.pid, signal.SIGINT)
+    est.wait(10)
+    lat = np.array([got[k] - sent[k] for k in sent if k in got]) * 1e6
+    res = dict(samples=int(lat.size), lost=len(sent) - int(lat.size), median_us=float(np.median(lat)),
+               p99_us=float(np.percentile(lat, 99)), max_us=float(lat.max()),
+               cpu_percent_of_one_core=100.0 * (cpu1 - cpu0) / (wall1 - wall0))
+    print(f"live latency, laser message to its ROAD_PROFILE on loopback ({res['samples']} samples, {res['lost']} lost): "
+          f"median {res['median_us']:.0f} us, p99 {res['p99_us']:.0f} us, max {res['max_us']:.0f} us (target p99 < 1000 us); "
+          f"estimator CPU {res['cpu_percent_of_one_core']:.2f} % of one core (target < 2 %). The measuring process "
+          "shares the 2 cores.")
+    return res
+
+
+if __name__ == "__main__":
+    main()
