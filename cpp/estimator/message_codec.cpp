@@ -61,6 +61,13 @@ bool decode_speed(const void* data, int size, SpeedSample* out) {
 }
 
 bool decode_laser(const void* data, int size, int laser_index, LaserSample* out) {
+  // lcm-gen's decoder computes (length - 1) of the sensor_id string before checking it: an
+  // INT_MIN length is signed overflow there (found by fuzzing). Check the field first: it is the
+  // big-endian int32 after the 8-byte fingerprint and the 8-byte utime.
+  if (size < 20) return false;
+  const uint8_t* b = static_cast<const uint8_t*>(data);
+  const int64_t len = static_cast<int32_t>((uint32_t(b[16]) << 24) | (uint32_t(b[17]) << 16) | (uint32_t(b[18]) << 8) | b[19]);
+  if (len < 1 || len > size - 20) return false;
   laser_height_t m;
   if (!decode_exact(data, size, &m)) return false;
   out->utime = m.utime;

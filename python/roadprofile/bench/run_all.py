@@ -46,7 +46,8 @@ def main(argv=None):
     p.add_argument("--seeds", type=int, default=10, help="seeds per accuracy scenario (default 10)")
     p.add_argument("--quick", action="store_true", help="2 seeds and 2-minute speed runs")
     a = p.parse_args(argv)
-    from roadprofile.bench import accuracy, plant_speed, replay_speed
+    from roadprofile.bench import accuracy, calibration, latency, plant_speed, replay_speed
+    from roadprofile.lcm_util import binary
     seeds = 2 if a.quick else a.seeds
     minutes = "2" if a.quick else "10"
     info = dict(date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"), commit=commit(),
@@ -55,11 +56,20 @@ def main(argv=None):
     plant = plant_speed.main(["--minutes", minutes])
     print("== replay throughput ==")
     replay = replay_speed.main(["--minutes", minutes])
+    print("== live latency and CPU ==")
+    live = latency.main(["--seconds", "10" if a.quick else "30"])
+    print("== soak (memory, time per message, bounded outputs) ==")
+    soak = subprocess.run([binary("rp-soak"), "--hours", "1" if a.quick else "24"], capture_output=True, text=True)
+    print(soak.stdout)
+    print("== calibration Monte Carlo ==")
+    cal = calibration.main(["--runs", "5" if a.quick else "50"])
     print("== estimator accuracy ==")
     table = accuracy.main(["--seeds", str(seeds)])
     out = repo_root() / "bench" / "results"
     out.mkdir(parents=True, exist_ok=True)
-    (out / "results.json").write_text(json.dumps(dict(info, plant=plant, replay=replay, accuracy=table), indent=1))
+    soak_line = [l for l in soak.stdout.splitlines() if l.startswith("soak") or l.startswith("  heave")]
+    (out / "results.json").write_text(json.dumps(dict(info, plant=plant, replay=replay, live=live, soak=soak.stdout,
+                                                      calibration=cal, accuracy=table), indent=1))
     m = info["machine"]
     md = [f"# Benchmark results\n",
           f"Made by `./tools/bench` on {info['date']}, commit {info['commit']}, {m['cpu']} ({m['cores']} cores, "
@@ -69,7 +79,12 @@ def main(argv=None):
           f"**{plant['speedup']:.0f}x real time** (target >= 60x)",
           f"- replay: {replay['messages']} messages, {replay['runs']} runs on one core: median "
           f"**{replay['median_msgs_per_s']:,.0f} msg/s** (min {replay['min_msgs_per_s']:,.0f}, max "
-          f"{replay['max_msgs_per_s']:,.0f}); target >= 500,000\n",
+          f"{replay['max_msgs_per_s']:,.0f}); target >= 500,000",
+          f"- live on loopback, laser message to its ROAD_PROFILE ({live['samples']} samples): median "
+          f"{live['median_us']:.0f} us, **p99 {live['p99_us']:.0f} us**, max {live['max_us']:.0f} us (target p99 < 1 ms); "
+          f"estimator CPU **{live['cpu_percent_of_one_core']:.2f} % of one core** (target < 2 %)",
+          "- soak (`build/bin/rp-soak`): " + " ".join(l.strip() for l in soak_line) + "\n",
+          "## Calibration\n", calibration.format_result(cal) + "\n",
           "## Estimator accuracy\n", accuracy.format_table(table, seeds)]
     (out / "results.md").write_text("\n".join(md) + "\n")
     print(f"\nwrote {out / 'results.md'} and {out / 'results.json'}")
