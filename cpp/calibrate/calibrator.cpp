@@ -78,15 +78,6 @@ std::vector<double> spline_resample(const std::vector<double>& x_in, const std::
   return out;
 }
 
-// Road height and footprint of a laser-2 sample for parameters q (double version of the residual).
-void laser2_point(const Laser2Sample& s, const double* q, double lf, double hcg, double* x, double* z) {
-  const double th = s.pitch_rad + s.pitch_rate_radps * q[3];
-  const double bx = lf + q[1], bz = q[2] - hcg;
-  const double mz = hcg + s.heave_m + s.heave_rate_mps * q[3] - bx * std::sin(th) + bz * std::cos(th);
-  *x = s.axle_m + s.speed_mps * q[3] - lf + bx * std::cos(th) + bz * std::sin(th) + s.distance_m * std::sin(q[0] - th);
-  *z = mz - s.distance_m * std::cos(q[0] - th);
-}
-
 struct Pass {
   const PassData* data;
   Laser1Profile profile;

@@ -27,6 +27,22 @@ struct Laser1Profile {
   double x_end_m() const { return x0_m + spacing_m * static_cast<double>(h_m.size() - 1); }
 };
 
+// Footprint position and road height of a laser-2 sample for parameters q (see the equations
+// above); templated so that the residual (autodiff) and the reports (double) share it.
+template <typename T>
+void laser2_point(const Laser2Sample& s, const T* q, double lf, double hcg, T* foot_x, T* road) {
+  using std::cos;
+  using std::sin;
+  const T z = s.heave_m + s.heave_rate_mps * q[3];
+  const T th = s.pitch_rad + s.pitch_rate_radps * q[3];
+  const T x_axle = s.axle_m + s.speed_mps * q[3];
+  const T bx = lf + q[1];
+  const T bz = q[2] - hcg;
+  const T mount_z = hcg + z - bx * sin(th) + bz * cos(th);
+  *foot_x = x_axle - lf + bx * cos(th) + bz * sin(th) + s.distance_m * sin(q[0] - th);
+  *road = mount_z - s.distance_m * cos(q[0] - th);
+}
+
 struct Laser2Residual {
   Laser2Residual(const Laser2Sample& s, const Laser1Profile& p, double cg_to_front_axle_m, double cg_height_m,
                  double sigma_m)
@@ -34,21 +50,8 @@ struct Laser2Residual {
 
   template <typename T>
   bool operator()(const T* const q, T* residual) const {
-    using std::cos;
-    using std::sin;
-    const T& alpha = q[0];
-    const T& a = q[1];
-    const T& h = q[2];
-    const T& tau = q[3];
-    const T z = s_.heave_m + s_.heave_rate_mps * tau;
-    const T th = s_.pitch_rad + s_.pitch_rate_radps * tau;
-    const T x_axle = s_.axle_m + s_.speed_mps * tau;
-    const T bx = lf_ + a;
-    const T bz = h - hcg_;
-    const T mount_z = hcg_ + z - bx * sin(th) + bz * cos(th);
-    const T foot_x = x_axle - lf_ + bx * cos(th) + bz * sin(th) + s_.distance_m * sin(alpha - th);
-    const T road = mount_z - s_.distance_m * cos(alpha - th);
-    T h1;
+    T foot_x, road, h1;
+    laser2_point(s_, q, lf_, hcg_, &foot_x, &road);
     p_.interp->Evaluate((foot_x - p_.x0_m) / p_.spacing_m, &h1);
     residual[0] = (road - h1) / sigma_;
     return true;

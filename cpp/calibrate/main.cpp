@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "calibrate/calibrator.hpp"
+#include "calibrate/laser2_residual.hpp"
 #include "config/config_loader.hpp"
 
 using namespace roadprofile;
@@ -143,18 +144,13 @@ int main(int argc, char** argv) {
     for (size_t k = 0; k < passes.size(); ++k) {
       const PassData& p = passes[k];
       for (size_t i = 0; i < p.laser1_x_m.size(); ++i) f << k << ",laser1," << p.laser1_x_m[i] << "," << p.laser1_h_m[i] << "\n";
-      const LaserParams& l = config.lasers[static_cast<size_t>(laser2)];
       for (int which = 0; which < 2; ++which) {
         const auto& q = which == 0 ? r.nominal : r.solved;
         for (const Laser2Sample& s : p.laser2) {
-          const double lf = config.vehicle.cg_to_front_axle_m, hcg = config.vehicle.cg_height_m;
-          const double th = s.pitch_rad + s.pitch_rate_radps * q[3];
-          const double bx = lf + q[1], bz = q[2] - hcg;
-          const double mz = hcg + s.heave_m + s.heave_rate_mps * q[3] - bx * std::sin(th) + bz * std::cos(th);
-          const double x = s.axle_m + s.speed_mps * q[3] - lf + bx * std::cos(th) + bz * std::sin(th) + s.distance_m * std::sin(q[0] - th);
-          f << k << (which == 0 ? ",laser2_before," : ",laser2_after,") << x << "," << mz - s.distance_m * std::cos(q[0] - th) << "\n";
+          double x, z;
+          laser2_point(s, q.data(), config.vehicle.cg_to_front_axle_m, config.vehicle.cg_height_m, &x, &z);
+          f << k << (which == 0 ? ",laser2_before," : ",laser2_after,") << x << "," << z << "\n";
         }
-        (void)l;
       }
     }
     std::cout << "profiles: " << csv_path << "\n";
