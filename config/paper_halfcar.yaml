@@ -65,7 +65,7 @@ estimator:
   accel_noise_density_mps2_per_rthz: 0.005 # x accelerometer noise incl. pitch errors (2x ADXL327)
   accel_bias_sigma_mps2: 0.05              # x accelerometer bias at start (1 sigma)
   accel_bias_drift_mps2_per_rts: 0.001    # its random walk
-  max_speed_sigma_mps: 0.04               # profile points valid once speed is known this well
+  max_speed_sigma_mps: 0.06               # profile points valid once speed is known this well
   min_speed_mps: 0.5                      # below this the car counts as standing: no new road
   sensor_timeout_s: 0.1                   # an input silent this long marks outputs invalid
   preview_spacing_m: 0.01

@@ -72,7 +72,7 @@ struct EstimatorParams {
   double accel_bias_drift_mps2_per_rts = 0.001;
   // Profile points are valid once the speed is known this well (1 sigma): before that their
   // position along the path is not trustworthy.
-  double max_speed_sigma_mps = 0.04;
+  double max_speed_sigma_mps = 0.06;
   double min_speed_mps = 0.5;
   double sensor_timeout_s = 0.1;
   double preview_spacing_m = 0.01;
