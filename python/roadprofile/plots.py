@@ -127,24 +127,33 @@ def make_figures(log: LogContents, out_dir: str, pdf: bool = False, profile_chan
         written += _save(fig, out, "body_motion", pdf)
         plt.close(fig)
 
-    # 4. Preview snapshots.
+    # 4. Preview snapshots: around the moment the most prominent feature is in view, over the
+    # distance ahead of the front axle (what the suspension controller sees).
     previews = log.channel(preview_channel)
     if previews:
-        fig, ax = plt.subplots(figsize=(11, 4))
-        picks = np.linspace(0, len(previews) - 1, min(6, len(previews))).astype(int)
+        fig, ax = plt.subplots(figsize=(11, 4.5))
+        peaks = np.array([np.nanmax(_masked(pv.height_m, pv.valid)) if any(pv.valid) else -np.inf for pv in previews])
+        k = int(np.argmax(peaks))
+        step = max(1, int(round(0.04 * len(previews) / max(1.0, (previews[-1].utime - previews[0].utime) / 1e6))))
+        picks = sorted({min(max(k + d * step, 0), len(previews) - 1) for d in (0, 1, 2, 3, 4)})
+        road = None
+        if truth_msgs:
+            pts = sorted((l.footprint_distance_m, l.road_height_m) for m in truth_msgs for l in m.lasers)
+            tx, tz = np.array(pts).T
+            road = lambda x: np.interp(x, tx, tz)  # noqa: E731
         for i in picks:
             pv = previews[i]
-            x = pv.front_axle_distance_m + np.arange(pv.num_points) * pv.spacing_m
-            ax.plot(x, 1e3 * _masked(pv.height_m, pv.valid), lw=1.5, label=f"t = {(pv.utime - t0) / 1e6:.1f} s")
-        if truth_msgs:
-            pts = sorted((l.footprint_distance_m, l.road_height_m) for m in truth_msgs for l in m.lasers[:1])
-            x, z = np.array(pts).T
-            ax.plot(x, 1e3 * z, "k--", lw=0.6, label="true road")
-        ax.set_xlabel("distance along the path [m] (each snapshot starts under the front axle)")
+            ahead = np.arange(pv.num_points) * pv.spacing_m
+            line, = ax.plot(ahead, 1e3 * _masked(pv.height_m, pv.valid), lw=1.8,
+                            label=f"t = {(pv.utime - t0) / 1e6:.2f} s")
+            if road is not None:
+                ax.plot(ahead, 1e3 * road(pv.front_axle_distance_m + ahead), "--", lw=0.8, color=line.get_color())
+        ax.set_xlabel("distance ahead of the front axle [m] (0 = under the front wheel)")
         ax.set_ylabel("previewed road height [mm]")
-        ax.set_title("Preview: the road ahead of the front axle as published on ROAD_PREVIEW")
+        ax.set_title("Preview (ROAD_PREVIEW) around the largest feature; dashed: true road" if road is not None
+                     else "Preview (ROAD_PREVIEW) around the largest feature")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, ncol=2)
+        ax.legend(fontsize=8)
         written += _save(fig, out, "preview", pdf)
         plt.close(fig)
 
