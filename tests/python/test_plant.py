@@ -230,3 +230,29 @@ def test_vectorised_packers_match_lcm_gen_encoders_byte_for_byte():
             t = rp.laser_truth_t(); t.sensor_id = sid; t.footprint_distance_m = float(foot[i]); t.road_height_m = float(road[i])
             m.lasers.append(t)
         assert b == m.encode()
+
+
+def test_csv_road_combined_features_and_csv_speed_profile(tmp_path):
+    from plant_helpers import plant_args
+    from roadprofile.sim.roads import Bump, IsoRandomRoad
+    from roadprofile.sim.scenario import make_road, make_speed
+    # A road CSV reproduces its points; features add up.
+    x = np.linspace(0, 50, 501)
+    z = 0.01 * np.sin(x)
+    csv = tmp_path / "road.csv"
+    np.savetxt(csv, np.c_[x, z], delimiter=",", header="distance_m,height_m", comments="")
+    road = make_road(f"csv:{csv}", plant_args())
+    np.testing.assert_allclose(road.height_m(x), z, atol=1e-12)
+    both = make_road(f"bump+iso-C", plant_args("--bump-at-m", "20", "--seed", "3"))
+    q = np.linspace(0, 60, 2001)
+    ref = Bump(20.0).height_m(q) + IsoRandomRoad("C", 500.0, seed=1003, start_m=10.0).height_m(q)
+    np.testing.assert_allclose(both.height_m(q), ref, atol=1e-12)
+    with pytest.raises(ValueError, match="unknown feature"):
+        make_road("cobbles", plant_args())
+    # A speed CSV: piecewise-linear speed, distance its exact integral.
+    sp = tmp_path / "speed.csv"
+    sp.write_text("time_s,speed_mps\n0,10\n2,10\n4,0\n")
+    prof = make_speed(plant_args("--speed-csv", str(sp)))
+    assert prof.distance_m(2.0) == pytest.approx(20.0)
+    assert prof.distance_m(4.0) == pytest.approx(30.0)
+    assert prof.distance_m(9.0) == pytest.approx(30.0)
