@@ -47,3 +47,39 @@ def _close_figures():
     yield
     import matplotlib.pyplot as plt
     plt.close("all")
+
+
+class LiveProcesses:
+    """Children in process groups of their own, stopped with SIGINT (as Ctrl-C would) on exit.
+
+    `lcm-logger` is the real binary from the wheel: its Python wrapper on PATH would leave the
+    logger running when signalled.
+    """
+
+    def __init__(self):
+        self.procs = []
+
+    def start(self, cmd, lcm=True):
+        from roadprofile.lcm_util import lcm_env
+        p = subprocess.Popen([str(c) for c in cmd], start_new_session=True, env=lcm_env() if lcm else None)
+        self.procs.append(p)
+        return p
+
+    def estimator(self, bus_url):
+        return self.start([BUILD / "bin" / "roadprofile-estimator", "--quiet", "--lcm-url", bus_url])
+
+    def logger(self, bus_url, path):
+        from roadprofile.lcm_util import real_lcm_binary
+        return self.start([real_lcm_binary("lcm-logger"), "-q", "-f", f"--lcm-url={bus_url}", path])
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        import os
+        import signal
+        for p in reversed(self.procs):
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGINT)
+            p.wait(10)
+        return False

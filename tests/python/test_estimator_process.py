@@ -2,8 +2,6 @@
 of the accuracy benchmark, same thresholds on the median), determinism, the Python module giving
 the same numbers, live on LCM giving the same numbers as replay, and bad input."""
 
-import os
-import signal
 import subprocess
 import sys
 import time
@@ -12,7 +10,8 @@ import lcm
 import numpy as np
 import pytest
 
-from roadprofile.lcm_util import decode_any, lcm_env, real_lcm_binary
+from conftest import LiveProcesses
+from roadprofile.lcm_util import decode_any, lcm_env
 from roadprofile.scoring import score_log
 
 BUMP = (30.0, 30.35)
@@ -100,19 +99,13 @@ def test_python_module_gives_the_same_numbers_as_the_replay(bin_dir, sim_log, tm
 def test_live_on_lcm_gives_the_same_numbers_as_replay(bin_dir, tmp_path, bus_url):
     bus_url += "&recv_buf_size=4194304"  # fewer drops on a busy machine
     rec = tmp_path / "live.lcmlog"
-    logger = subprocess.Popen([real_lcm_binary("lcm-logger"), "-q", "-f", f"--lcm-url={bus_url}", str(rec)],
-                              start_new_session=True, env=lcm_env())
-    est = subprocess.Popen([str(bin_dir / "roadprofile-estimator"), "--quiet", "--lcm-url", bus_url],
-                           start_new_session=True, env=lcm_env())
-    try:
+    with LiveProcesses() as live:
+        live.logger(bus_url, rec)
+        est = live.estimator(bus_url)
         time.sleep(0.5)
         subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--lcm-url", bus_url, "--road", "bump",
                         "--bump-at-m", "8", "--speed-kph", "30", "--duration-s", "2.5"], check=True)
         time.sleep(0.5)
-    finally:
-        for p in (est, logger):
-            os.killpg(p.pid, signal.SIGINT)
-            p.wait(10)
     assert est.returncode == 0  # clean exit on SIGINT
     events = list(lcm.EventLog(str(rec), "r"))
     live = [decode_any(e.data) for e in events if e.channel == "ROAD_PROFILE"]

@@ -3,17 +3,14 @@ per case, the estimator runs live, lcm-logger records everything. Each case asse
 estimator keeps running, reports the fault in ESTIMATOR_STATUS, marks the affected output invalid,
 and that its profile error is back to normal within RECOVERY_S of good data returning."""
 
-import os
-import signal
-import subprocess
-import sys
 import time
 
 import lcm
 import numpy as np
 import pytest
 
-from roadprofile.lcm_util import decode_any, lcm_env, real_lcm_binary
+from conftest import LiveProcesses
+from roadprofile.lcm_util import decode_any
 
 RATE = 2.0
 RECOVERY_S = 3.0        # data time after good data returns by which the error must be normal
@@ -36,11 +33,9 @@ def run_live(bin_dir, tmp_path, bus_url, events):
     """Publishes (arrival_us, channel, bytes) at RATE x real time; returns the recorded log."""
     url = bus_url + "&recv_buf_size=4194304"
     rec = tmp_path / "rec.lcmlog"
-    logger = subprocess.Popen([real_lcm_binary("lcm-logger"), "-q", "-f", f"--lcm-url={url}", str(rec)],
-                              start_new_session=True, env=lcm_env())
-    est = subprocess.Popen([str(bin_dir / "roadprofile-estimator"), "--quiet", "--lcm-url", url],
-                           start_new_session=True, env=lcm_env())
-    try:
+    with LiveProcesses() as live:
+        live.logger(url, rec)
+        est = live.estimator(url)
         time.sleep(0.5)
         lc = lcm.LCM(url)
         t0, first = time.monotonic(), events[0][0]
@@ -51,11 +46,6 @@ def run_live(bin_dir, tmp_path, bus_url, events):
             lc.publish(ch, data)
         time.sleep(1.5)
         assert est.poll() is None, "the estimator died"
-    finally:
-        for p in (est, logger):
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGINT)
-            p.wait(10)
     assert est.returncode == 0
     return rec
 

@@ -4,7 +4,6 @@ summary matches an independent computation, and bad files give clear errors."""
 
 import os
 import re
-import signal
 import subprocess
 import sys
 import time
@@ -12,23 +11,20 @@ import time
 import numpy as np
 import pytest
 
+from conftest import LiveProcesses
+
 from roadprofile.lcm_util import lcm_env
 
 
 @pytest.fixture
 def live_bus(bus_url, bin_dir):
     """Plant (real time, 6 s) and estimator running on a private bus."""
-    est = subprocess.Popen([str(bin_dir / "roadprofile-estimator"), "--quiet", "--lcm-url", bus_url],
-                           start_new_session=True, env=lcm_env())
-    plant = subprocess.Popen([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--lcm-url", bus_url,
-                              "--road", "bump", "--bump-at-m", "20", "--speed-kph", "30", "--duration-s", "6"],
-                             start_new_session=True)
-    time.sleep(0.5)
-    yield bus_url
-    for p in (plant, est):
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGINT)
-        p.wait(10)
+    with LiveProcesses() as live:
+        live.estimator(bus_url)
+        live.start([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--lcm-url", bus_url, "--road", "bump",
+                    "--bump-at-m", "20", "--speed-kph", "30", "--duration-s", "6"], lcm=False)
+        time.sleep(0.5)
+        yield bus_url
 
 
 def test_text_spy_reports_the_channel_rates(live_bus):
