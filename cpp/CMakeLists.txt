@@ -4,6 +4,7 @@ add_library(rp_core STATIC
   core/signal_filters.cpp
   core/beam_geometry.cpp
   core/speed_estimator.cpp
+  core/speed_smoother.cpp
   core/suspension_model.cpp
   core/body_motion.cpp
   core/body_history.cpp
@@ -36,8 +37,8 @@ target_link_libraries(_plant PRIVATE rp_plant)
 set_target_properties(_plant PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_SOURCE_DIR}/python/roadprofile)
 
 # The in-car estimator process (LCM I/O around the core).
-add_library(rp_estimator_node STATIC estimator/message_codec.cpp estimator/estimator_node.cpp)
-target_link_libraries(rp_estimator_node PUBLIC rp_core roadprofile_lcmtypes)
+add_library(rp_estimator_node STATIC estimator/message_codec.cpp estimator/estimator_node.cpp estimator/offline_travel.cpp)
+target_link_libraries(rp_estimator_node PUBLIC rp_core roadprofile_lcmtypes lcm)
 add_executable(roadprofile-estimator estimator/main.cpp)
 target_link_libraries(roadprofile-estimator PRIVATE rp_estimator_node rp_config lcm)
 target_compile_definitions(roadprofile-estimator PRIVATE RP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

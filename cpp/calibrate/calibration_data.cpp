@@ -7,6 +7,7 @@
 
 #include "core/estimator.hpp"
 #include "estimator/message_codec.hpp"
+#include "estimator/offline_travel.hpp"
 
 namespace roadprofile::calib {
 
@@ -21,7 +22,13 @@ PassData extract_pass(const SystemConfig& config, const std::string& path, int l
 
   SystemConfig one = config;  // the estimator sees laser 1 only
   one.lasers = {config.lasers[static_cast<size_t>(laser1)]};
+  // Calibration is offline: the position along the path comes from the speed smoothed over the
+  // whole log. A speed error e scales every distance by (1 + e/v), which shifts laser 2's
+  // footprints against laser 1's profile by (e/v) times the lasers' spacing, as a mount-position
+  // error would.
+  const TravelTrack track = smoothed_travel(one, path);
   Estimator est(one);
+  est.use_travel(&track);
   const std::string ch1 = config.lasers[static_cast<size_t>(laser1)].channel;
   const std::string ch2 = config.lasers[static_cast<size_t>(laser2)].channel;
   const LaserParams& l2 = config.lasers[static_cast<size_t>(laser2)];

@@ -1,6 +1,6 @@
 // What the calibration needs from one log: laser 1's compensated profile (from the estimator core
 // run with laser 1 alone, so that the body estimate does not depend on laser 2's unknown
-// geometry) and, for every laser-2 sample, its raw distance with the body state at its instant.
+// geometry, and with the speed smoothed over the whole log) and, for every laser-2 sample, its raw distance with the body state at its instant.
 #pragma once
 
 #include <string>

@@ -81,7 +81,8 @@ std::vector<double> spline_resample(const std::vector<double>& x_in, const std::
 struct Pass {
   const PassData* data;
   Laser1Profile profile;
-  double bump_x = 0.0;
+  double bump_x = 0.0;        // laser 1's highest point
+  double bump_start_x = 0.0;  // where laser 1's profile starts to rise to it
 };
 
 }  // namespace
@@ -123,6 +124,15 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
     Pass p;
     p.data = &d;
     p.bump_x = d.laser1_x_m[ib];
+    // The bump's start: going back from the top, the first point below a tenth of its height.
+    p.bump_start_x = p.bump_x;
+    {
+      const double top = d.laser1_h_m[ib] - base;
+      for (size_t i = ib + 1; i-- > 0;) {
+        if (d.laser1_x_m[i] < p.bump_x - o.window_m) break;
+        if (d.laser1_h_m[i] - base < 0.1 * top) { p.bump_start_x = d.laser1_x_m[i]; break; }
+      }
+    }
     p.profile.spacing_m = o.profile_spacing_m;
     p.profile.x0_m = p.bump_x - o.window_m - 1.0;
     const size_t n = static_cast<size_t>(std::ceil(2 * (o.window_m + 1.0) / o.profile_spacing_m)) + 1;
@@ -150,15 +160,21 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
       const double half = 0.5;  // template: 1 m of laser 2 around the bump
       const size_t nt = static_cast<size_t>(2 * half / o.profile_spacing_m);
       std::vector<double> t = resample(x2, z2, p.bump_x - half, o.profile_spacing_m, nt);
-      cv::Mat image(1, static_cast<int>(p.profile.h_m.size()), CV_32F), templ(1, static_cast<int>(nt), CV_32F);
-      for (size_t i = 0; i < p.profile.h_m.size(); ++i) image.at<float>(0, static_cast<int>(i)) = static_cast<float>(p.profile.h_m[i]);
+      // Search only shifts a mounting error can make: on flat road (zero variance, as with ideal
+      // sensors) the normalised correlation is undefined and its maximum can land anywhere.
+      const long first = std::max(0L, std::lround((p.bump_x - half - o.max_coarse_shift_m - p.profile.x0_m) / o.profile_spacing_m));
+      const long last = std::min(static_cast<long>(p.profile.h_m.size()),
+                                 std::lround((p.bump_x + half + o.max_coarse_shift_m - p.profile.x0_m) / o.profile_spacing_m));
+      if (last - first <= static_cast<long>(nt)) continue;
+      cv::Mat image(1, static_cast<int>(last - first), CV_32F), templ(1, static_cast<int>(nt), CV_32F);
+      for (long i = first; i < last; ++i) image.at<float>(0, static_cast<int>(i - first)) = static_cast<float>(p.profile.h_m[static_cast<size_t>(i)]);
       for (size_t i = 0; i < nt; ++i) templ.at<float>(0, static_cast<int>(i)) = static_cast<float>(t[i]);
       cv::Mat score;
       cv::matchTemplate(image, templ, score, cv::TM_CCOEFF_NORMED);
       cv::Point best;
       cv::minMaxLoc(score, nullptr, nullptr, nullptr, &best);
-      // Template start x = bump_x - half; its best match starts at x0 + best.x * dx.
-      const double matched_start = p.profile.x0_m + best.x * o.profile_spacing_m;
+      // Template start x = bump_x - half; its best match starts at x0 + (first + best.x) * dx.
+      const double matched_start = p.profile.x0_m + static_cast<double>(first + best.x) * o.profile_spacing_m;
       shifts.push_back((p.bump_x - half) - matched_start);  // laser 2 appears this far ahead
     }
     if (!shifts.empty()) {
@@ -175,6 +191,14 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
       ? "solved (passes at different speeds separate it from the mount position)"
       : "held at the config value: at a single speed it cannot be told from the mount position";
 
+  // The samples the fit uses: footprint near the bump, taken while the body was still calm.
+  auto in_window = [&](const Pass& p, const Laser2Sample& s, double x) {
+    return std::abs(x - p.bump_x) <= o.window_m && (!o.only_before_wheel_hits || s.axle_m < p.bump_start_x);
+  };
+  // A footprint off laser 1's profile has zero slope there: a solver can slide samples onto flat
+  // road and still "converge". Such samples are skipped and counted.
+  auto on_profile = [&](const Pass& p, double x) { return x >= p.profile.x0_m + 0.2 && x <= p.profile.x_end_m() - 0.2; };
+
   auto rms_mm = [&](const std::array<double, 4>& qq, size_t* used, size_t* outside) {
     double sum = 0;
     size_t n = 0, out = 0;
@@ -182,8 +206,8 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
       for (const Laser2Sample& s : p.data->laser2) {
         double x, z;
         laser2_point(s, qq.data(), lf, hcg, &x, &z);
-        if (std::abs(x - p.bump_x) > o.window_m) continue;
-        if (x < p.profile.x0_m + 0.05 || x > p.profile.x_end_m() - 0.05) { ++out; continue; }
+        if (!in_window(p, s, x)) continue;
+        if (!on_profile(p, x)) { ++out; continue; }
         double h1;
         p.profile.interp->Evaluate((x - p.profile.x0_m) / p.profile.spacing_m, &h1);
         sum += (z - h1) * (z - h1);
@@ -206,10 +230,8 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
       for (const Laser2Sample& s : p.data->laser2) {
         double x, z;
         laser2_point(s, q.data(), lf, hcg, &x, &z);
-        if (std::abs(x - p.bump_x) > o.window_m) continue;
-        // A footprint off laser 1's profile has zero slope there: a solver can slide samples onto
-        // flat road and still "converge". Such samples are skipped and counted.
-        if (x < p.profile.x0_m + 0.2 || x > p.profile.x_end_m() - 0.2) { if (round == 0) ++r.samples_outside_profile; continue; }
+        if (!in_window(p, s, x)) continue;
+        if (!on_profile(p, x)) { if (round == 0) ++r.samples_outside_profile; continue; }
         problem.AddResidualBlock(Laser2Residual::Create(s, p.profile, lf, hcg, sigma_m),
                                  new ceres::HuberLoss(o.huber_scale), q.data());
         ++used;
@@ -260,7 +282,7 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
         for (const Laser2Sample& smp : p.data->laser2) {
           double x, z, h1;
           laser2_point(smp, q.data(), lf, hcg, &x, &z);
-          if (std::abs(x - p.bump_x) > o.window_m || x < p.profile.x0_m + 0.2 || x > p.profile.x_end_m() - 0.2) continue;
+          if (!in_window(p, smp, x) || !on_profile(p, x)) continue;
           p.profile.interp->Evaluate((x - p.profile.x0_m) / p.profile.spacing_m, &h1);
           e.push_back(z - h1);
         }

@@ -13,6 +13,11 @@ namespace roadprofile::calib {
 struct CalibrationOptions {
   double profile_spacing_m = 0.005;
   double window_m = 1.0;            // laser-2 samples within this of the bump are used
+  // Only samples taken before the front wheel reached the bump: until then the body has not
+  // reacted to it, so errors of the body-motion estimate (largest just after the impact) do not
+  // enter the fit.
+  bool only_before_wheel_hits = true;
+  double max_coarse_shift_m = 0.3;  // the coarse alignment searches this far either way
   double min_bump_height_m = 0.01;  // less than this on laser 1: no bump
   size_t min_samples = 30;
   double huber_scale = 3.0;         // in units of the residual sigma

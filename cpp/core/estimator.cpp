@@ -93,6 +93,9 @@ void Estimator::restart(int64_t utime) {
   clock_reset_utime_ = utime;
   pitch_estimate_ = 0.0;
   road_known_ = false;
+  if (recorder_) recorder_->begin_segment();
+  ++track_segment_;
+  track_cursor_ = 0;
 }
 
 InputResult Estimator::add_imu(const ImuSample& s) {
@@ -150,6 +153,11 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
   // pitch, f_x = a_x cos(theta) - (g + a_z) sin(theta).
   const double accel_x_meas = (imu.accel_mps2[0] + imu.accel_mps2[2] * std::sin(pitch_estimate_)) / std::cos(pitch_estimate_);
   speed_.propagate(imu.utime, accel_x_meas);
+  if (recorder_) recorder_->add_accel(imu.utime, accel_x_meas);
+  double speed_mps = speed_.speed_mps(), distance_m = speed_.distance_m();
+  bool stopped = speed_.stopped();
+  if (track_ && track_->at(track_segment_, imu.utime, &track_cursor_, &speed_mps, &distance_m))
+    stopped = speed_mps < config_.estimator.min_speed_mps;
 
   InertialInput in;
   in.dt_s = dt;
@@ -165,14 +173,14 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
     last_corner_used_utime_ = imu.utime;
   }
   in.pitch_rate_radps = imu.gyro_radps[1];
-  in.speed_mps = speed_.speed_mps();
+  in.speed_mps = speed_mps;
   in.long_accel_mps2 = paper_ ? 0.0 : speed_.accel_mps2();
   if (!paper_) {
     // The road under each wheel, as the lasers measured it a moment before. Where a cell is
     // missing (start-up, dropouts) the last value is held.
     double h = 0.0;
-    if (map_.height_at(speed_.distance_m(), &h)) { road_front_m_ = h; if (!road_known_) road_rear_m_ = h; road_known_ = true; }
-    if (map_.height_at(speed_.distance_m() - config_.vehicle.wheelbase_m, &h)) road_rear_m_ = h;
+    if (map_.height_at(distance_m, &h)) { road_front_m_ = h; if (!road_known_) road_rear_m_ = h; road_known_ = true; }
+    if (map_.height_at(distance_m - config_.vehicle.wheelbase_m, &h)) road_rear_m_ = h;
     in.road_front_m = road_front_m_;
     in.road_rear_m = road_rear_m_;
     in.road_known = road_known_;
@@ -192,9 +200,9 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
   b.utime = imu.utime;
   b.heave_m = m.heave_m;
   b.pitch_rad = m.pitch_rad;
-  b.distance_m = speed_.distance_m();
-  b.speed_mps = speed_.speed_mps();
-  b.stopped = speed_.stopped();
+  b.distance_m = distance_m;
+  b.speed_mps = speed_mps;
+  b.stopped = stopped;
   // Valid once the speed (and so the position along the path) is known well enough, and the
   // filters have settled after a restart.
   b.valid = speed_.initialised() && imu.utime >= settle_until_utime_ &&
@@ -211,6 +219,7 @@ InputResult Estimator::add_speed(const SpeedSample& s) {
     return InputResult::kLate;
   if (have_pending_imu_) flush_pending_imu();
   if (!speed_.add_gps(s.utime, s.speed_mps)) return InputResult::kLate;
+  if (recorder_) recorder_->add_gps(s.utime, s.speed_mps);
   last_gps_utime_ = s.utime;
   return InputResult::kAccepted;
 }

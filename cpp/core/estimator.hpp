@@ -20,6 +20,7 @@
 #include "core/preview_map.hpp"
 #include "core/samples.hpp"
 #include "core/speed_estimator.hpp"
+#include "core/speed_smoother.hpp"
 
 namespace roadprofile {
 
@@ -60,6 +61,13 @@ class Estimator {
   InputResult add_speed(const SpeedSample& s);
   // Always fills *out (valid = false when the point cannot be estimated).
   InputResult add_laser(const LaserSample& s, ProfilePoint* out);
+
+  // Offline (two passes over a log): the first records what the speed filter sees into
+  // `recorder`; the second takes speed and distance from the smoothed `track` instead of the
+  // causal filter (whose variance still gates validity). Both pointers must outlive the
+  // estimator; nullptr turns either off.
+  void record_travel(SpeedSmoother* recorder) { recorder_ = recorder; }
+  void use_travel(const TravelTrack* track) { track_ = track; track_segment_ = 0; track_cursor_ = 0; }
 
   // The preview at the newest body state. Returns a reference to an internal, preallocated buffer.
   const Preview& preview();
@@ -111,6 +119,9 @@ class Estimator {
   double pitch_estimate_ = 0.0;
   double road_front_m_ = 0.0, road_rear_m_ = 0.0;
   bool road_known_ = false;
+  SpeedSmoother* recorder_ = nullptr;
+  const TravelTrack* track_ = nullptr;
+  size_t track_segment_ = 0, track_cursor_ = 0;
 };
 
 }  // namespace roadprofile

@@ -28,6 +28,8 @@ class EstimatorNode {
   std::vector<std::string> input_channels() const;
   const std::vector<ChannelCounts>& counts() const { return counts_; }
   int64_t profiles_published() const { return profiles_published_; }
+  // The core, for offline use (Estimator::record_travel / use_travel).
+  Estimator& estimator() { return est_; }
 
  private:
   enum class Kind { kImu, kCorner, kSpeed, kLaser };

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "config/config_loader.hpp"
+#include "estimator/offline_travel.hpp"
 #include "estimator/estimator_node.hpp"
 
 using namespace roadprofile;
@@ -37,6 +38,10 @@ options:
   --queue N            receive queue capacity per channel (default 2000 messages = 10 s at 200 Hz)
   --replay IN.lcmlog   replay this log instead of running live
   --output OUT.lcmlog  where replay writes (required with --replay; never the input)
+  --offline            with --replay: post-processing that may use future samples. Reads the log
+                       twice: speed and distance come from a smoother over the whole log (every
+                       GPS sample before and after each instant) instead of the causal filter.
+                       Keeps ~100 bytes per IMU sample in memory (70 MB per hour of log).
   --quiet              no progress or summary on stderr
   --help               this text
 )";
@@ -67,7 +72,8 @@ bool same_file(const std::string& a, const std::string& b) {
   return stat(a.c_str(), &sa) == 0 && stat(b.c_str(), &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }
 
-int replay(const SystemConfig& config, const std::string& in_path, const std::string& out_path, bool quiet) {
+int replay(const SystemConfig& config, const std::string& in_path, const std::string& out_path, bool offline,
+           bool quiet) {
   if (out_path.empty()) { std::cerr << "roadprofile-estimator: --replay needs --output OUT.lcmlog\n"; return 2; }
   if (in_path == out_path || same_file(in_path, out_path)) {
     std::cerr << "roadprofile-estimator: --output must not be the input log (it would be overwritten)\n";
@@ -83,6 +89,18 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
   lcm::LogFile out(out_path, "w");
   if (!out.good()) { std::cerr << "roadprofile-estimator: cannot write " << out_path << "\n"; return 2; }
 
+  TravelTrack track;
+  if (offline) {
+    if (!quiet) std::fprintf(stderr, "roadprofile-estimator: offline pass 1 of 2: smoothing speed over %s\n", in_path.c_str());
+    try {
+      track = smoothed_travel(config, in_path);
+    } catch (const std::exception& e) {
+      std::cerr << "roadprofile-estimator: " << e.what() << "\n";
+      return 2;
+    }
+    if (!quiet) std::fprintf(stderr, "roadprofile-estimator: offline pass 2 of 2: replay\n");
+  }
+
   int64_t ts = 0;
   int64_t n_in = 0, n_out = 0;
   lcm::LogEvent oev;
@@ -94,6 +112,7 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
     out.writeEvent(&oev);
     ++n_out;
   });
+  if (offline) node.estimator().use_travel(&track);
   const auto t0 = std::chrono::steady_clock::now();
   long next_report = file_size / 10;
   long good_end = 0;  // where the last complete event ended
@@ -161,7 +180,7 @@ int live(const SystemConfig& config, const std::string& url, int queue, bool qui
 int main(int argc, char** argv) {
   std::string config_path, mode, url, replay_in, replay_out;
   int queue = 2000;
-  bool quiet = false;
+  bool quiet = false, offline = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&](const char* name) -> std::string {
@@ -176,6 +195,7 @@ int main(int argc, char** argv) {
     else if (a == "--replay") replay_in = value("--replay");
     else if (a == "--output") replay_out = value("--output");
     else if (a == "--quiet") quiet = true;
+    else if (a == "--offline") offline = true;
     else { std::cerr << "roadprofile-estimator: unknown option " << a << "\n" << kUsage; return 2; }
   }
   SystemConfig config;
@@ -190,6 +210,10 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (queue < 1) { std::cerr << "roadprofile-estimator: --queue must be positive\n"; return 2; }
-  if (!replay_in.empty()) return replay(config, replay_in, replay_out, quiet);
+  if (offline && replay_in.empty()) {
+    std::cerr << "roadprofile-estimator: --offline needs --replay IN.lcmlog (live data has no future samples)\n";
+    return 2;
+  }
+  if (!replay_in.empty()) return replay(config, replay_in, replay_out, offline, quiet);
   return live(config, url.empty() ? config.estimator.lcm_url : url, queue, quiet);
 }

@@ -37,7 +37,10 @@ SCENARIOS = {
     "ideal bump 30 km/h": (["--road", "bump", "--speed-kph", "30", "--ideal"], BUMP, dict(rms_mm=0.1, after_bump_rms_mm=0.1)),
     "ideal ISO C 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal"], None, dict(rms_mm=0.1)),
 }
-MODES = ("paper", "complementary")
+MODES = ("paper", "complementary", "offline")
+# How each mode is run: the estimator's flags.
+MODE_FLAGS = {"paper": ["--mode", "paper"], "complementary": ["--mode", "complementary"],
+              "offline": ["--mode", "complementary", "--offline"]}
 METRICS = ("rms_mm", "after_bump_rms_mm", "bump_height_error_mm", "position_drift_10m_cm")
 
 
@@ -51,7 +54,7 @@ def run_case(workdir: Path, name: str, args: list[str], seed: int, bump, config:
     out = {}
     for mode in MODES:
         o = workdir / f"{log.stem}.{mode}.lcmlog"
-        cmd = [binary("roadprofile-estimator"), "--quiet", "--mode", mode, "--replay", str(log), "--output", str(o)]
+        cmd = [binary("roadprofile-estimator"), "--quiet", *MODE_FLAGS[mode], "--replay", str(log), "--output", str(o)]
         if config:
             cmd += ["--config", config]
         subprocess.run(cmd, check=True, env=lcm_env())
