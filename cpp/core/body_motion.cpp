@@ -26,6 +26,17 @@ ComplementaryBodyMotion::ComplementaryBodyMotion(const EstimatorParams& p, const
                                                  double nominal_dt_s)
     : p_(p), model_(v, nominal_dt_s) {}
 
+void ComplementaryBodyMotion::restart_after_gap() {
+  if (!started_) return;
+  model_.reset();
+  have_level_front_ = have_level_rear_ = false;
+  road_front_prev_ = road_rear_prev_ = 0.0;
+  heave_.restart_integrators();
+  elapsed_s_ = 0.0;
+  started_ = false;
+  offsets_known_ = true;
+}
+
 BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   elapsed_s_ += in.dt_s;
   const double warm = std::exp(-elapsed_s_ / kWarmupTimeConstantS);  // 1 at start -> 0
@@ -39,13 +50,18 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   // the road, which the lasers measured with that heave: cutting the road above wc keeps that
   // loop's gain below 0.63; (2) the profile's longest waves are unobservable (hills move the body
   // as much as the road), and their slope between the wheels would enter the model as pitch.
+  // Each wheel's level starts where its road first becomes known, so that the model's input
+  // starts at zero there (no step) whichever wheel is first.
   double rf = 0.0, rr = 0.0;
-  if (in.road_known) {
-    if (!have_level_) { road_level_m_ = in.road_front_m; road_level_rear_m_ = in.road_rear_m; have_level_ = true; }
-    const double k = std::min(1.0, kRoadLevelCornerRatio * wc * in.dt_s);
+  const double k = std::min(1.0, kRoadLevelCornerRatio * wc * in.dt_s);
+  if (in.road_front_known) {
+    if (!have_level_front_) { road_level_m_ = in.road_front_m; have_level_front_ = true; }
     road_level_m_ += (in.road_front_m - road_level_m_) * k;
-    road_level_rear_m_ += (in.road_rear_m - road_level_rear_m_) * k;
     rf = in.road_front_m - road_level_m_;
+  }
+  if (in.road_rear_known) {
+    if (!have_level_rear_) { road_level_rear_m_ = in.road_rear_m; have_level_rear_ = true; }
+    road_level_rear_m_ += (in.road_rear_m - road_level_rear_m_) * k;
     rr = in.road_rear_m - road_level_rear_m_;
   }
   SuspensionModel::Input u;
@@ -60,14 +76,18 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   const double w = 1.0 / p_.pitch_reference_time_constant_s;
   const double warm_pitch = std::exp(-elapsed_s_ / kWarmupPitchTimeConstantS);
   const double w_now = w + (kWarmupPitchRateRadps - w) * warm_pitch;
-  const double k1 = 2.0 * 0.7 * w_now, k2 = w_now * w_now;
+  // Warm restart: the state's gain warms up, the bias's (k2) does not.
+  const double k1 = 2.0 * 0.7 * w_now, k2 = offsets_known_ ? w * w : w_now * w_now;
   const double e = ref - pitch_;
   bias_ -= k2 * e * in.dt_s;
   // Trapezoidal integration of the rate: no half-sample lag at the body modes.
   pitch_ += (0.5 * (q_prev_ + in.pitch_rate_radps) - bias_ + k1 * e) * in.dt_s;
   q_prev_ = in.pitch_rate_radps;
 
-  heave_.set_corner_radps(wc);
+  if (offsets_known_)
+    heave_.set_corners_radps(2.0 * M_PI * fc_nominal, wc);
+  else
+    heave_.set_corner_radps(wc);
   const double c = std::cos(pitch_), s = std::sin(pitch_);
   const double a_z = c * in.accel_z_mps2 - s * in.accel_x_mps2 - kGravityMps2;
   const double z = model_.heave_m() + heave_.step(a_z - model_.heave_accel_mps2(), in.dt_s);

@@ -16,9 +16,10 @@ struct InertialInput {
   double pitch_rate_radps = 0.0;
   double speed_mps = 0.0;
   double long_accel_mps2 = 0.0;   // longitudinal acceleration estimate (bias removed)
-  // Road under the wheels from the preview map (complementary mode), and whether it is known.
+  // Road under the wheels from the preview map (complementary mode), and whether it is known
+  // (the last value is held over missing cells once it is).
   double road_front_m = 0.0, road_rear_m = 0.0;
-  bool road_known = false;
+  bool road_front_known = false, road_rear_known = false;
 };
 
 struct BodyMotion {
@@ -55,6 +56,12 @@ class ComplementaryBodyMotion {
  public:
   ComplementaryBodyMotion(const EstimatorParams& p, const VehicleParams& v, double nominal_dt_s);
   BodyMotion step(const InertialInput& in);
+  // After an inertial gap: the body moved unseen, so its states (the model's, the pitch, the
+  // heave integrators) start again, but the sensors' offsets (gyro bias, the accelerometers'
+  // level) are what they were: kept, and not re-learnt from the moving body's first samples
+  // (a fast re-learn mistakes body motion for bias, and the heave integrator turns that into a
+  // slow transient of tens of centimetres).
+  void restart_after_gap();
   double gyro_bias_radps() const { return bias_; }
   double model_heave_m() const { return model_.heave_m(); }
   double model_pitch_rad() const { return model_.pitch_rad(); }
@@ -64,11 +71,12 @@ class ComplementaryBodyMotion {
   EstimatorParams p_;
   SuspensionModel model_;
   double road_level_m_ = 0.0, road_level_rear_m_ = 0.0, road_front_prev_ = 0.0, road_rear_prev_ = 0.0;
-  bool have_level_ = false;
+  bool have_level_front_ = false, have_level_rear_ = false;
   HighPassDoubleIntegrator heave_;
   double pitch_ = 0.0, bias_ = 0.0, q_prev_ = 0.0;
   double elapsed_s_ = 0.0;
   bool started_ = false;
+  bool offsets_known_ = false;  // warm restart: only the states warm up
 };
 
 // Start-up: a filter with a 0.02 Hz corner would take a minute to forget that it started from one

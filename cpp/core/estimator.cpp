@@ -92,7 +92,7 @@ void Estimator::restart(int64_t utime) {
   newest_utime_ = utime;
   clock_reset_utime_ = utime;
   pitch_estimate_ = 0.0;
-  road_known_ = false;
+  road_front_known_ = road_rear_known_ = false;
   if (recorder_) recorder_->begin_segment();
   ++track_segment_;
   track_cursor_ = 0;
@@ -140,9 +140,14 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
   if (last_inertial_utime_ != INT64_MIN) {
     const int64_t d = imu.utime - last_inertial_utime_;
     if (d > gap_us) {
-      // An inertial gap: the body moved unseen. Restart the body filters and let them settle.
+      // An inertial gap: the body moved unseen. Restart the body filters (keeping what they know
+      // of the sensors' offsets) and let them settle.
       paper_motion_ = PaperBodyMotion(config_.estimator);
-      complementary_ = ComplementaryBodyMotion(config_.estimator, config_.vehicle, dt);
+      complementary_.restart_after_gap();
+      // The road measured before the gap is on the old heave's reference: the wheels would roll
+      // from it onto the new one, a step the model would answer with a transient.
+      map_.clear();
+      road_front_known_ = road_rear_known_ = false;
       settle_until_utime_ = imu.utime + static_cast<int64_t>(kSettleAfterGapS * 1e6);
     } else {
       dt = d * 1e-6;
@@ -179,11 +184,12 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
     // The road under each wheel, as the lasers measured it a moment before. Where a cell is
     // missing (start-up, dropouts) the last value is held.
     double h = 0.0;
-    if (map_.height_at(distance_m, &h)) { road_front_m_ = h; if (!road_known_) road_rear_m_ = h; road_known_ = true; }
-    if (map_.height_at(distance_m - config_.vehicle.wheelbase_m, &h)) road_rear_m_ = h;
+    if (map_.height_at(distance_m, &h)) { road_front_m_ = h; road_front_known_ = true; }
+    if (map_.height_at(distance_m - config_.vehicle.wheelbase_m, &h)) { road_rear_m_ = h; road_rear_known_ = true; }
     in.road_front_m = road_front_m_;
     in.road_rear_m = road_rear_m_;
-    in.road_known = road_known_;
+    in.road_front_known = road_front_known_;
+    in.road_rear_known = road_rear_known_;
   }
 
   BodyMotion m = paper_ ? paper_motion_.step(in) : complementary_.step(in);

@@ -118,7 +118,7 @@ class Estimator {
   int64_t clock_reset_utime_ = INT64_MIN;
   double pitch_estimate_ = 0.0;
   double road_front_m_ = 0.0, road_rear_m_ = 0.0;
-  bool road_known_ = false;
+  bool road_front_known_ = false, road_rear_known_ = false;
   SpeedSmoother* recorder_ = nullptr;
   const TravelTrack* track_ = nullptr;
   size_t track_segment_ = 0, track_cursor_ = 0;

@@ -26,11 +26,18 @@ void HighPassDoubleIntegrator::reset(double a0) {
   started_ = true;
 }
 
+void HighPassDoubleIntegrator::restart_integrators() {
+  if (!started_) return;
+  a_prev_ = mean_;
+  hp_prev_ = 0.0;
+  v_ = z_ = 0.0;
+}
+
 double HighPassDoubleIntegrator::step(double a, double dt_s) {
   if (!started_) reset(a);
   // First-order high-pass s / (s + wc): hp = a - m, m' = wc (a - m). Tracking the mean m (rather
   // than an integral scaled by wc) keeps a constant input at zero output when wc changes.
-  mean_ = lag_step(mean_, wc_, wc_ * a_prev_, wc_ * a, dt_s);
+  mean_ = lag_step(mean_, wm_, wm_ * a_prev_, wm_ * a, dt_s);
   const double hp = a - mean_;
   // Two leaky integrators 1 / (s + wc).
   const double v_prev = v_;

@@ -27,17 +27,23 @@ class LeakyIntegrator {
 // Realised as the cascade high-pass(a) -> leaky integrator -> leaky integrator.
 class HighPassDoubleIntegrator {
  public:
-  void set_corner_radps(double wc) { wc_ = wc; }
+  void set_corner_radps(double wc) { wc_ = wm_ = wc; }
+  // The mean tracker's corner apart from the integrators' (a warm restart: the input's offset is
+  // known, the integrators' start is not).
+  void set_corners_radps(double mean_wc, double integrator_wc) { wm_ = mean_wc; wc_ = integrator_wc; }
   double corner_radps() const { return wc_; }
   // Starts as if the input had been `a0` forever: output 0, nothing to settle.
   void reset(double a0);
+  // Starts the integrators from rest, keeping the tracked mean (the input's offset).
+  void restart_integrators();
+  double mean() const { return mean_; }
   // Returns z (m) and updates the rate (m/s).
   double step(double a_mps2, double dt_s);
   double position() const { return z_; }
   double velocity() const { return v_; }
 
  private:
-  double wc_ = 0.3;
+  double wc_ = 0.3, wm_ = 0.3;
   double a_prev_ = 0.0, mean_ = 0.0;  // high-pass = a - mean
   double hp_prev_ = 0.0;
   double v_ = 0.0, z_ = 0.0;

@@ -14,10 +14,10 @@ from roadprofile.lcm_util import decode_any
 
 RATE = 2.0
 RECOVERY_S = 3.0        # data time after good data returns by which the error must be normal
-# A restart of the body filters in mid-drive (after an inertial gap, a clock jump or a plant
-# restart) starts them from rest while the body moves: a slow heave transient follows (the filters'
-# start-up, see the estimator's notes), so the stated recovery time after a restart is longer.
-RESTART_RECOVERY_S = 12.0
+# A restart of the body filters in mid-drive (after an inertial gap) starts the body states from
+# rest while the body moves; the filters keep the sensors' offsets and settle in 2 s (invalid
+# meanwhile), so the stated recovery time after a restart is a little longer.
+RESTART_RECOVERY_S = 5.0
 NORMAL_ERROR_MM = 1.5   # |height error| (20 m high-passed) bound once recovered
 SENSORS = ("IMU", "CORNER_ACCEL", "LASER_1", "LASER_2", "VEHICLE_SPEED", "SIM_TRUTH")
 
@@ -161,9 +161,6 @@ def test_plant_killed_and_restarted_mid_run(bin_dir, tmp_path, bus_url, drive):
     assert np.isfinite(err).all()
 
 
-@pytest.mark.xfail(strict=True, reason="known limitation (issue #4/#7 notes): a restart of the body filters in "
-                   "mid-drive starts them from rest while the body moves; the slow heave transient leaves "
-                   "millimetres of profile error for more than 12 s")
 def test_profile_error_is_normal_within_the_stated_time_after_a_filter_restart(bin_dir, tmp_path, bus_url, drive):
     t0 = drive[0][0]
     gap = (t0 + 5_000_000, t0 + 10_000_000)
