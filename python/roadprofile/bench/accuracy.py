@@ -114,10 +114,15 @@ def format_table(table: dict, seeds: int) -> str:
                 mark = ""
                 if mode == "complementary" and t is not None:
                     mark = " ✓" if (med <= t and worst <= 2 * t) else " ✗"
+                if mode == "offline" and metric in modes.get("complementary", {}):
+                    # At least as accurate as the default mode (at the printed resolution)?
+                    default = modes["complementary"][metric][0]
+                    mark = " =" if round(med, 2) == round(default, 2) else (" ✓" if med < default else " ✗")
                 cells.append(f"{med:.2f} ({worst:.2f}){mark}")
             lines.append(f"| {name} | {mode} | " + " | ".join(cells) + " |")
     lines.append("")
-    lines.append("✓/✗: the default mode (complementary) against the issue's target (median <= target, no seed worse than twice it).")
+    lines.append("✓/✗: the default mode (complementary) against the issue's target (median <= target, no seed worse than twice it); "
+                 "for offline: better (✓), the same (=) or worse (✗) than the default mode's median.")
     return "\n".join(lines)
 
 

@@ -1,7 +1,9 @@
-"""Live latency and CPU of roadprofile-estimator on loopback: a simulated drive is published at
-real time; for every laser message the time from its publication to the arrival of its
-ROAD_PROFILE is measured (median, p99, max), and the estimator's CPU time over the run is read
-from /proc.
+"""Live latency and CPU of roadprofile-estimator on loopback: a simulated drive's sensor channels
+(the paper's rates: two lasers, IMU and corners at 200 Hz, GPS at 5 Hz; not the simulator's
+truth) are published at real time; for every laser message the time from its publication to the
+arrival of its ROAD_PROFILE is measured (median, p99, max), and the estimator's CPU time over the
+run is read from /proc. Twice: as started by default, and pinned to one core (--cpu, the
+deployment the README recommends).
 
     python -m roadprofile.bench.latency [--seconds 30]
 """
@@ -28,19 +30,35 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+SENSOR_CHANNELS = ("LASER_1", "LASER_2", "IMU", "CORNER_ACCEL", "VEHICLE_SPEED")
+
+
 def main(argv=None) -> dict:
     import lcm
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seconds", type=float, default=30.0)
     a = p.parse_args(argv)
-    url = isolated_url() + "&recv_buf_size=4194304"
     with tempfile.TemporaryDirectory() as tmp:
         log = os.path.join(tmp, "drive.lcmlog")
         subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", log, "--road", "iso-C",
                         "--road-length-m", "1000", "--speed-kph", "50", "--duration-s", str(a.seconds)], check=True)
-        events = [(e.timestamp, e.channel, e.data) for e in lcm.EventLog(log, "r")]
-    est = subprocess.Popen([binary("roadprofile-estimator"), "--quiet", "--lcm-url", url], start_new_session=True,
-                           env=lcm_env())
+        events = [(e.timestamp, e.channel, e.data) for e in lcm.EventLog(log, "r") if e.channel in SENSOR_CHANNELS]
+    res = measure(events, [])
+    pinned = measure(events, ["--cpu", str(os.cpu_count() - 1)])
+    res["pinned"] = pinned
+    for name, r in (("default", res), (f"pinned to one core (--cpu {os.cpu_count() - 1})", pinned)):
+        print(f"live latency, laser message to its ROAD_PROFILE on loopback, {name} ({r['samples']} samples, "
+              f"{r['lost']} lost): median {r['median_us']:.0f} us, p99 {r['p99_us']:.0f} us, max {r['max_us']:.0f} us "
+              f"(target p99 < 1000 us); estimator CPU {r['cpu_percent_of_one_core']:.2f} % of one core (target < 2 %). "
+              "The measuring process shares the cores.")
+    return res
+
+
+def measure(events, extra_args) -> dict:
+    import lcm
+    url = isolated_url() + "&recv_buf_size=4194304"
+    est = subprocess.Popen([binary("roadprofile-estimator"), "--quiet", "--lcm-url", url, *extra_args],
+                           start_new_session=True, env=lcm_env())
     time.sleep(0.5)
     sent: dict = {}
     got: dict = {}
@@ -77,10 +95,6 @@ def main(argv=None) -> dict:
     res = dict(samples=int(lat.size), lost=len(sent) - int(lat.size), median_us=float(np.median(lat)),
                p99_us=float(np.percentile(lat, 99)), max_us=float(lat.max()),
                cpu_percent_of_one_core=100.0 * (cpu1 - cpu0) / (wall1 - wall0))
-    print(f"live latency, laser message to its ROAD_PROFILE on loopback ({res['samples']} samples, {res['lost']} lost): "
-          f"median {res['median_us']:.0f} us, p99 {res['p99_us']:.0f} us, max {res['max_us']:.0f} us (target p99 < 1000 us); "
-          f"estimator CPU {res['cpu_percent_of_one_core']:.2f} % of one core (target < 2 %). The measuring process "
-          "shares the 2 cores.")
     return res
 
 

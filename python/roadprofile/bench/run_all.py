@@ -82,7 +82,9 @@ def main(argv=None):
           f"{replay['max_msgs_per_s']:,.0f}); target >= 500,000",
           f"- live on loopback, laser message to its ROAD_PROFILE ({live['samples']} samples): median "
           f"{live['median_us']:.0f} us, **p99 {live['p99_us']:.0f} us**, max {live['max_us']:.0f} us (target p99 < 1 ms); "
-          f"estimator CPU **{live['cpu_percent_of_one_core']:.2f} % of one core** (target < 2 %)",
+          f"estimator CPU **{live['cpu_percent_of_one_core']:.2f} % of one core** (target < 2 %); pinned to one core "
+          f"(`--cpu`): p99 {live['pinned']['p99_us']:.0f} us, CPU **{live['pinned']['cpu_percent_of_one_core']:.2f} %**. "
+          "Sensor channels at the paper's rates; the measuring process shares the cores",
           "- soak (`build/bin/rp-soak`): " + " ".join(l.strip() for l in soak_line) + "\n",
           "## Calibration\n", calibration.format_result(cal) + "\n",
           "## Estimator accuracy\n", accuracy.format_table(table, seeds)]
