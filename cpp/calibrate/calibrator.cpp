@@ -199,11 +199,13 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
   // road and still "converge". Such samples are skipped and counted.
   auto on_profile = [&](const Pass& p, double x) { return x >= p.profile.x0_m + 0.2 && x <= p.profile.x_end_m() - 0.2; };
 
-  auto rms_mm = [&](const std::array<double, 4>& qq, size_t* used, size_t* outside) {
+  // Residual RMS of laser 2 against laser 1's profile, over all passes or only pass `only`.
+  auto rms_mm = [&](const std::array<double, 4>& qq, size_t* used, size_t* outside, const Pass* only = nullptr) {
     double sum = 0;
     size_t n = 0, out = 0;
     for (const Pass& p : ps)
       for (const Laser2Sample& s : p.data->laser2) {
+        if (only && only != &p) break;
         double x, z;
         laser2_point(s, qq.data(), lf, hcg, &x, &z);
         if (!in_window(p, s, x)) continue;
@@ -219,9 +221,12 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
   };
   r.rms_before_mm = rms_mm(r.nominal, nullptr, nullptr);
 
-  // Two solves: the first with a nominal noise, the second whitened by the residual RMS it found,
-  // so that the covariance is in real units.
-  double sigma_m = 0.5e-3;
+  // Two solves: the first with a nominal noise, the second whitened by the residual RMS it found
+  // in each pass, so that the covariance is in real units and each pass weighs what it is worth:
+  // besides the lasers' noise, laser 1's profile between its samples is an interpolation whose
+  // error grows with the sample spacing squared (a pass at twice the speed has four times the
+  // error at the bump's edges).
+  std::vector<double> sigma_m(ps.size(), 0.5e-3);
   ceres::Solver::Summary summary;
   for (int round = 0; round < 2; ++round) {
     ceres::Problem problem;
@@ -232,7 +237,7 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
         laser2_point(s, q.data(), lf, hcg, &x, &z);
         if (!in_window(p, s, x)) continue;
         if (!on_profile(p, x)) { if (round == 0) ++r.samples_outside_profile; continue; }
-        problem.AddResidualBlock(Laser2Residual::Create(s, p.profile, lf, hcg, sigma_m),
+        problem.AddResidualBlock(Laser2Residual::Create(s, p.profile, lf, hcg, sigma_m[static_cast<size_t>(&p - ps.data())]),
                                  new ceres::HuberLoss(o.huber_scale), q.data());
         ++used;
       }
@@ -259,7 +264,7 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
       return r;
     }
     if (round == 0) {
-      sigma_m = std::max(1e-5, 1e-3 * rms_mm(q, nullptr, nullptr));
+      for (size_t i = 0; i < ps.size(); ++i) sigma_m[i] = std::max(1e-5, 1e-3 * rms_mm(q, nullptr, nullptr, &ps[i]));
       continue;
     }
     r.samples_used = used;

@@ -2,10 +2,8 @@
 start 3 degrees and 5 cm off, reports honest uncertainties, makes the profile as good as the true
 geometry does, and refuses (exit 2, one line) what it cannot calibrate on.
 
-Issue #5's targets: with realistic noise 0.2 deg / 5 mm / 1 mm; with ideal sensors 0.01 deg /
-1 mm. What the tool achieves today is asserted here (the benchmark prints the full table):
-position and height meet the targets, the beam angle is about 0.3 deg (median) with noise and
-0.15 deg ideal; see the closing note of the issue.
+Issue #5's targets: with realistic noise 0.2 deg / 5 mm / 1 mm (median; the benchmark runs 50
+seeds and prints the table, the suite 3); with ideal sensors 0.01 deg / 1 mm.
 """
 
 import json
@@ -42,7 +40,7 @@ def test_ideal_sensors_recover_the_true_geometry(bin_dir, sim_log, perturbed, tm
     r, res = calibrate(bin_dir, perturbed, logs, tmp_path)
     assert r.returncode == 0, r.stderr
     err = np.abs(np.array(res["solved"][:3]) - TRUE)
-    assert np.degrees(err[0]) < 0.25 and err[1] < 0.0015 and err[2] < 0.001, err
+    assert np.degrees(err[0]) < 0.01 and err[1] < 0.001 and err[2] < 0.001, err
     assert res["rms_after_mm"] < 0.1 < 5 < res["rms_before_mm"]
     assert res["time_offset_solved"] and abs(res["solved"][3]) < 0.002
 
@@ -58,7 +56,7 @@ def test_noisy_two_pass_calibration_and_its_uncertainty(bin_dir, sim_log, pertur
         inside.append(e <= 3 * np.array(res["sigma"][:3]) + 1e-9)
     med = np.median(errs, axis=0)
     assert med[1] < 0.005 and med[2] < 0.001, med        # position and height: the targets
-    assert np.degrees(med[0]) < 0.5, med                  # angle: 0.2 deg is the target
+    assert np.degrees(med[0]) < 0.2, med                  # angle: the target
     assert np.mean(inside) >= 2 / 3
 
 

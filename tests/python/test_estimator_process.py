@@ -48,6 +48,34 @@ def test_bump_accuracy_meets_the_targets_and_halves_the_papers_error(bin_dir, si
     assert np.median(paper_after) > 0.5 and np.median(after) <= 0.5 * np.median(paper_after)
 
 
+def test_offline_mode_is_as_accurate_and_holds_the_position_better_at_10_kph(bin_dir, sim_log, tmp_path):
+    """--offline smooths the speed over the whole log: at 10 km/h the road position over any 10 m
+    is within the 8 cm target on every seed (the causal filter's start-up is near it), and the
+    heights are those of the default mode."""
+    drift, drift_causal = [], []
+    for seed in (11, 12, 13):
+        log = sim_log(f"bump10_{seed}", "--road", "bump", "--speed-kph", "10", "--seed", str(seed))
+        out = {}
+        for name, extra in (("default", ()), ("offline", ("--offline",))):
+            o = tmp_path / f"{name}{seed}.lcmlog"
+            r = replay(bin_dir, log, o, *extra)
+            assert r.returncode == 0, r.stderr
+            out[name] = score_log(str(o), bump=BUMP)["lasers"]
+        for sid in out["default"]:
+            d, f = out["default"][sid], out["offline"][sid]
+            assert f.valid_fraction == d.valid_fraction
+            assert f.rms_mm <= 1.05 * d.rms_mm and f.after_bump_rms_mm <= 1.05 * d.after_bump_rms_mm
+        drift.append(max(v.position_drift_10m_cm for v in out["offline"].values()))
+        drift_causal.append(max(v.position_drift_10m_cm for v in out["default"].values()))
+    assert max(drift) < 8.0, drift
+    assert np.median(drift) < 0.75 * np.median(drift_causal), (drift, drift_causal)
+
+
+def test_offline_needs_a_log(bin_dir):
+    r = subprocess.run([str(bin_dir / "roadprofile-estimator"), "--offline"], capture_output=True, text=True, env=lcm_env())
+    assert r.returncode == 2 and "--offline needs --replay" in r.stderr
+
+
 def test_iso_class_c_road_accuracy_and_preview(bin_dir, sim_log, tmp_path):
     log = sim_log("isoC", "--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--seed", "21")
     out = tmp_path / "c.lcmlog"

@@ -1,0 +1,130 @@
+// The offline speed smoother against analytic motion: constant speed and constant acceleration
+// with noisy GPS, a biased accelerometer, a standing car, and segments.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "core/speed_estimator.hpp"
+#include "core/speed_smoother.hpp"
+
+using namespace roadprofile;
+
+namespace {
+
+constexpr double kGpsSigma = 0.05;
+const SpeedNoise kNoise{kGpsSigma, 0.005, 0.05, 0.001};
+
+// 200 Hz accelerometer (true acceleration + bias), 5 Hz GPS (true speed + noise), for `seconds`.
+// Feeds the smoother and the causal filter the same samples; returns the true speed/distance.
+struct Drive {
+  double v0, accel, bias;
+  double speed(double t) const { return v0 + accel * t; }
+  double distance(double t) const { return v0 * t + 0.5 * accel * t * t; }
+};
+
+void feed(const Drive& d, double seconds, unsigned seed, SpeedSmoother* sm, SpeedEstimator* causal) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, kGpsSigma);
+  const int64_t t0 = 1'000'000;
+  for (int k = 0; k <= static_cast<int>(seconds * 200); ++k) {
+    const int64_t t = t0 + k * 5000;
+    const double ts = k * 0.005;
+    sm->add_accel(t, d.accel + d.bias);
+    if (causal) causal->propagate(t, d.accel + d.bias);
+    if (k % 40 == 0) {
+      const double z = d.speed(ts) + n(rng);
+      sm->add_gps(t, z);
+      if (causal) causal->add_gps(t, z);
+    }
+  }
+}
+
+}  // namespace
+
+TEST(SpeedSmoother, ConstantSpeedIsAveragedOverTheWholeDrive) {
+  const Drive d{2.78, 0.0, 0.03};  // 10 km/h, accelerometer bias 0.03 m/s^2
+  double worst_smoothed = 0;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    SpeedSmoother sm(kNoise, 0.3);
+    feed(d, 20.0, seed, &sm, nullptr);
+    const TravelTrack track = sm.smooth();
+    ASSERT_EQ(track.segments.size(), 1u);
+    size_t cursor = 0;
+    double v, s;
+    // 100 GPS samples: the smoothed speed is good to about sigma / sqrt(100) everywhere,
+    // including the start, where a causal filter has averaged only a few.
+    for (double t : {0.0, 0.5, 10.0, 19.5}) {
+      ASSERT_TRUE(track.at(0, 1'000'000 + static_cast<int64_t>(t * 1e6), &cursor, &v, &s));
+      worst_smoothed = std::max(worst_smoothed, std::abs(v - d.speed(t)));
+    }
+  }
+  EXPECT_LT(worst_smoothed, 3.0 * kGpsSigma / std::sqrt(100.0) + 0.005);
+}
+
+TEST(SpeedSmoother, DistanceOverTenMetresAtTenKphWithinFiveCentimetres) {
+  const Drive d{2.78, 0.0, -0.04};
+  SpeedSmoother sm(kNoise, 0.3);
+  feed(d, 20.0, 7, &sm, nullptr);
+  const TravelTrack track = sm.smooth();
+  size_t cursor = 0;
+  double v, s0, s1;
+  // 10 m takes 3.6 s. The speed is the mean of ~100 GPS samples, less where the bias may drift:
+  // sigma ~ 5 mm/s, 1.8 cm over 3.6 s; 5 cm is within 3 sigma (the causal filter: ~9 cm).
+  for (double t = 0.0; t + 3.6 <= 20.0; t += 0.4) {
+    ASSERT_TRUE(track.at(0, 1'000'000 + static_cast<int64_t>(t * 1e6), &cursor, &v, &s0));
+    ASSERT_TRUE(track.at(0, 1'000'000 + static_cast<int64_t>((t + 3.6) * 1e6), &cursor, &v, &s1));
+    EXPECT_NEAR(s1 - s0, d.distance(t + 3.6) - d.distance(t), 0.05) << "at " << t << " s";
+  }
+}
+
+TEST(SpeedSmoother, BrakingFollowsTheAccelerometerBetweenGpsSamples) {
+  const Drive d{11.1, -3.0, 0.02};  // 40 km/h, braking at 3 m/s^2 for 3 s
+  SpeedSmoother sm(kNoise, 0.3);
+  feed(d, 3.0, 3, &sm, nullptr);
+  const TravelTrack track = sm.smooth();
+  size_t cursor = 0;
+  double v, s;
+  for (double t = 0.0; t <= 3.0; t += 0.05) {
+    ASSERT_TRUE(track.at(0, 1'000'000 + static_cast<int64_t>(t * 1e6), &cursor, &v, &s));
+    EXPECT_NEAR(v, d.speed(t), 0.04) << "at " << t << " s";
+  }
+  // 16 GPS samples: the mean speed to 0.05 / 4 m/s, 3.75 cm over 3 s; within 3 sigma.
+  EXPECT_NEAR(s, d.distance(3.0), 0.11);
+}
+
+TEST(SpeedSmoother, AStandingCarDoesNotMove) {
+  const Drive d{0.0, 0.0, 0.05};
+  SpeedSmoother sm(kNoise, 0.3);
+  feed(d, 10.0, 5, &sm, nullptr);
+  const TravelTrack track = sm.smooth();
+  size_t cursor = 0;
+  double v, s;
+  ASSERT_TRUE(track.at(0, 1'000'000 + 10'000'000, &cursor, &v, &s));
+  EXPECT_EQ(s, 0.0);
+}
+
+TEST(SpeedSmoother, SegmentsAreSmoothedApartAndCountFromZero) {
+  SpeedSmoother sm(kNoise, 0.3);
+  feed({5.0, 0.0, 0.0}, 5.0, 1, &sm, nullptr);
+  sm.begin_segment();
+  feed({10.0, 0.0, 0.0}, 5.0, 2, &sm, nullptr);  // a new clock (the same utimes again)
+  const TravelTrack track = sm.smooth();
+  ASSERT_EQ(track.segments.size(), 2u);
+  size_t cursor = 0;
+  double v, s;
+  ASSERT_TRUE(track.at(1, 1'000'000 + 2'000'000, &cursor, &v, &s));
+  EXPECT_NEAR(v, 10.0, 0.03);
+  EXPECT_NEAR(s, 20.0, 0.1);
+  EXPECT_FALSE(track.at(2, 1'000'000, &cursor, &v, &s));
+}
+
+TEST(SpeedSmoother, NoGpsGivesNoTrack) {
+  SpeedSmoother sm(kNoise, 0.3);
+  sm.add_accel(1'000'000, 0.0);
+  sm.add_accel(1'005'000, 0.0);
+  const TravelTrack track = sm.smooth();
+  size_t cursor = 0;
+  double v, s;
+  EXPECT_FALSE(track.at(0, 1'000'000, &cursor, &v, &s));
+}
