@@ -221,6 +221,34 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
   };
   r.rms_before_mm = rms_mm(r.nominal, nullptr, nullptr);
 
+  // The residuals of a pass are not independent (the body-motion estimate's errors and laser 1's
+  // interpolation errors run along it): its integrated autocorrelation 1 + 2 sum(rho_k) is the
+  // factor by which its residuals count as fewer independent ones. Each pass is whitened by its
+  // residual RMS times the square root of this factor.
+  auto correlation_factor = [&](const Pass& p, const std::array<double, 4>& qq) {
+    std::vector<double> e;
+    for (const Laser2Sample& smp : p.data->laser2) {
+      double x, z, h1;
+      laser2_point(smp, qq.data(), lf, hcg, &x, &z);
+      if (!in_window(p, smp, x) || !on_profile(p, x)) continue;
+      p.profile.interp->Evaluate((x - p.profile.x0_m) / p.profile.spacing_m, &h1);
+      e.push_back(z - h1);
+    }
+    if (e.size() < 20) return 1.0;
+    const double mean = std::accumulate(e.begin(), e.end(), 0.0) / static_cast<double>(e.size());
+    double c0 = 0;
+    for (double v : e) c0 += (v - mean) * (v - mean);
+    double acc = 0;
+    for (size_t k = 1; k < std::min<size_t>(50, e.size() / 4); ++k) {
+      double ck = 0;
+      for (size_t i = k; i < e.size(); ++i) ck += (e[i] - mean) * (e[i - k] - mean);
+      const double rho = ck / c0;
+      if (rho <= 0.05) break;  // sum while the correlation lasts
+      acc += rho;
+    }
+    return std::max(1.0, 1.0 + 2.0 * acc);
+  };
+
   // Two solves: the first with a nominal noise, the second whitened by the residual RMS it found
   // in each pass, so that the covariance is in real units and each pass weighs what it is worth:
   // besides the lasers' noise, laser 1's profile between its samples is an interpolation whose
@@ -264,7 +292,11 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
       return r;
     }
     if (round == 0) {
-      for (size_t i = 0; i < ps.size(); ++i) sigma_m[i] = std::max(1e-5, 1e-3 * rms_mm(q, nullptr, nullptr, &ps[i]));
+      for (size_t i = 0; i < ps.size(); ++i) {
+        const double factor = correlation_factor(ps[i], q);
+        r.residual_correlation_inflation = std::max(r.residual_correlation_inflation, factor);
+        sigma_m[i] = std::max(1e-5, 1e-3 * rms_mm(q, nullptr, nullptr, &ps[i])) * std::sqrt(factor);
+      }
       continue;
     }
     r.samples_used = used;
@@ -276,40 +308,6 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
       r.refusal = "the data do not determine the geometry (covariance cannot be computed): add passes";
       return r;
     }
-    // The residuals are not independent: the body-motion estimate's errors run along the pass.
-    // Inflate the covariance by the residuals' integrated autocorrelation, 1 + 2 sum(rho_k).
-    double inflation = 1.0;
-    {
-      double num_sum = 0.0;
-      int passes_counted = 0;
-      for (const Pass& p : ps) {
-        std::vector<double> e;
-        for (const Laser2Sample& smp : p.data->laser2) {
-          double x, z, h1;
-          laser2_point(smp, q.data(), lf, hcg, &x, &z);
-          if (!in_window(p, smp, x) || !on_profile(p, x)) continue;
-          p.profile.interp->Evaluate((x - p.profile.x0_m) / p.profile.spacing_m, &h1);
-          e.push_back(z - h1);
-        }
-        if (e.size() < 20) continue;
-        const double mean = std::accumulate(e.begin(), e.end(), 0.0) / static_cast<double>(e.size());
-        double c0 = 0;
-        for (double v : e) c0 += (v - mean) * (v - mean);
-        double acc = 0;
-        for (size_t k = 1; k < std::min<size_t>(50, e.size() / 4); ++k) {
-          double ck = 0;
-          for (size_t i = k; i < e.size(); ++i) ck += (e[i] - mean) * (e[i - k] - mean);
-          const double rho = ck / c0;
-          if (rho <= 0.05) break;  // sum while the correlation lasts
-          acc += rho;
-        }
-        num_sum += 1.0 + 2.0 * acc;
-        ++passes_counted;
-      }
-      if (passes_counted) inflation = std::max(1.0, num_sum / passes_counted);
-    }
-    r.residual_correlation_inflation = inflation;
-    for (int i = 0; i < 16; ++i) c[i] *= inflation;
     for (int i = 0; i < 4; ++i) r.sigma[i] = std::sqrt(std::max(0.0, c[i * 4 + i]));
     for (int i = 0; i < 4; ++i)
       for (int j = 0; j < 4; ++j)
@@ -356,7 +354,7 @@ std::string summary(const CalibrationResult& r, const std::string& id) {
       << (i == 3 && !r.time_offset_solved ? "held" : (r.determined[i] ? "the data" : "mostly the prior")) << "\n";
   }
   s << "  time offset: " << r.time_offset_note << "\n";
-  s << "  1-sigma includes a factor " << std::setprecision(2) << std::sqrt(r.residual_correlation_inflation)
+  s << "  1-sigma includes up to a factor " << std::setprecision(2) << std::sqrt(r.residual_correlation_inflation)
     << " for correlated residuals\n";
   s << "  correlation:\n";
   for (int i = 0; i < 4; ++i) {

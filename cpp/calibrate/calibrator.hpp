@@ -33,7 +33,7 @@ struct CalibrationResult {
   bool time_offset_solved = false;
   std::string time_offset_note;
   double coarse_shift_m = 0.0;
-  double residual_correlation_inflation = 1.0;  // covariance scaled by this (correlated residuals)
+  double residual_correlation_inflation = 1.0;  // the largest pass's factor for correlated residuals
   double rms_before_mm = 0.0, rms_after_mm = 0.0;
   size_t samples_used = 0, samples_outside_profile = 0, samples_invalid = 0;
   int iterations = 0;
