@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
 #include <iomanip>
 #include <sstream>
@@ -18,6 +19,8 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 constexpr double kTimeOffsetPriorSigmaS = 0.02;
 constexpr double kMinSpeedRatioForTimeOffset = 1.3;
+constexpr double kWanderBinM = 0.5;         // the lasers' views compared over this much road
+constexpr double kMinOffsetSigmaM = 1e-6;
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -199,6 +202,8 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
   // road and still "converge". Such samples are skipped and counted.
   auto on_profile = [&](const Pass& p, double x) { return x >= p.profile.x0_m + 0.2 && x <= p.profile.x_end_m() - 0.2; };
 
+  // Each pass's offset between the lasers' views (PassOffsetPrior), solved in the second round.
+  std::vector<double> offset(ps.size(), 0.0), offset_sigma(ps.size(), 0.0);
   // Residual RMS of laser 2 against laser 1's profile, over all passes or only pass `only`.
   auto rms_mm = [&](const std::array<double, 4>& qq, size_t* used, size_t* outside, const Pass* only = nullptr) {
     double sum = 0;
@@ -212,6 +217,7 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
         if (!on_profile(p, x)) { ++out; continue; }
         double h1;
         p.profile.interp->Evaluate((x - p.profile.x0_m) / p.profile.spacing_m, &h1);
+        h1 += offset[static_cast<size_t>(&p - ps.data())];
         sum += (z - h1) * (z - h1);
         ++n;
       }
@@ -232,21 +238,57 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
       laser2_point(smp, qq.data(), lf, hcg, &x, &z);
       if (!in_window(p, smp, x) || !on_profile(p, x)) continue;
       p.profile.interp->Evaluate((x - p.profile.x0_m) / p.profile.spacing_m, &h1);
-      e.push_back(z - h1);
+      e.push_back(z - h1 - offset[static_cast<size_t>(&p - ps.data())]);
     }
     if (e.size() < 20) return 1.0;
     const double mean = std::accumulate(e.begin(), e.end(), 0.0) / static_cast<double>(e.size());
     double c0 = 0;
     for (double v : e) c0 += (v - mean) * (v - mean);
-    double acc = 0;
-    for (size_t k = 1; k < std::min<size_t>(50, e.size() / 4); ++k) {
+    auto rho = [&](size_t k) {
       double ck = 0;
       for (size_t i = k; i < e.size(); ++i) ck += (e[i] - mean) * (e[i - k] - mean);
-      const double rho = ck / c0;
-      if (rho <= 0.05) break;  // sum while the correlation lasts
-      acc += rho;
+      return ck / c0;
+    };
+    // Geyer's initial positive sequence: sum the lags in pairs while a pair's sum is positive. A
+    // small but long-correlated part (the pitch estimate's error under white laser noise) has
+    // every single rho_k small; a threshold on rho_k would stop before its tail.
+    double acc = 0;
+    const size_t max_lag = e.size() / 2;
+    for (size_t k = 1; k + 1 < max_lag; k += 2) {
+      const double pair = rho(k) + rho(k + 1);
+      if (pair <= 0) break;
+      acc += pair;
     }
     return std::max(1.0, 1.0 + 2.0 * acc);
+  };
+
+  // How much laser 2's road and laser 1's wander against each other at low frequency, away from
+  // the bump: the standard deviation of their difference's means over kWanderBinM of road.
+  auto view_wander_m = [&](const Pass& p, const std::array<double, 4>& qq, double fallback_m) {
+    const std::vector<double>& x1 = p.data->laser1_x_m;
+    const std::vector<double>& h1 = p.data->laser1_h_m;
+    std::map<long, std::pair<double, int>> bins;
+    for (const Laser2Sample& smp : p.data->laser2) {
+      double x, z;
+      laser2_point(smp, qq.data(), lf, hcg, &x, &z);
+      if (std::abs(x - p.bump_x) < o.window_m + 0.5) continue;
+      const auto it = std::lower_bound(x1.begin(), x1.end(), x);
+      if (it == x1.begin() || it == x1.end()) continue;
+      const size_t j = static_cast<size_t>(it - x1.begin());
+      if (x1[j] - x1[j - 1] < 1e-6 || x1[j] - x1[j - 1] > 0.2) continue;  // a gap in laser 1
+      const double h = h1[j - 1] + (h1[j] - h1[j - 1]) * (x - x1[j - 1]) / (x1[j] - x1[j - 1]);
+      auto& b = bins[static_cast<long>(std::floor(x / kWanderBinM))];
+      b.first += z - h;
+      b.second += 1;
+    }
+    std::vector<double> means;
+    for (const auto& [k, b] : bins)
+      if (b.second >= 5) means.push_back(b.first / b.second);
+    if (means.size() < 4) return fallback_m;  // too little road outside the bump to tell
+    const double m = std::accumulate(means.begin(), means.end(), 0.0) / static_cast<double>(means.size());
+    double v = 0;
+    for (double x : means) v += (x - m) * (x - m);
+    return std::max(kMinOffsetSigmaM, std::sqrt(v / static_cast<double>(means.size() - 1)));
   };
 
   // Two solves: the first with a nominal noise, the second whitened by the residual RMS it found
@@ -265,8 +307,9 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
         laser2_point(s, q.data(), lf, hcg, &x, &z);
         if (!in_window(p, s, x)) continue;
         if (!on_profile(p, x)) { if (round == 0) ++r.samples_outside_profile; continue; }
-        problem.AddResidualBlock(Laser2Residual::Create(s, p.profile, lf, hcg, sigma_m[static_cast<size_t>(&p - ps.data())]),
-                                 new ceres::HuberLoss(o.huber_scale), q.data());
+        const size_t pi = static_cast<size_t>(&p - ps.data());
+        problem.AddResidualBlock(Laser2Residual::Create(s, p.profile, lf, hcg, sigma_m[pi]),
+                                 new ceres::HuberLoss(o.huber_scale), q.data(), &offset[pi]);
         ++used;
       }
     if (used < o.min_samples) {
@@ -274,6 +317,13 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
       return r;
     }
     problem.AddResidualBlock(PriorResidual::Create(r.nominal.data(), prior_sigma), nullptr, q.data());
+    for (size_t i = 0; i < ps.size(); ++i) {
+      if (round == 0) {
+        problem.SetParameterBlockConstant(&offset[i]);  // the first round fits the geometry alone
+      } else {
+        problem.AddResidualBlock(PassOffsetPrior::Create(offset_sigma[i]), nullptr, &offset[i]);
+      }
+    }
     const double half_range[4] = {10 * kDeg, 0.2, 0.05, 0.1};
     for (int i = 0; i < 4; ++i) {
       problem.SetParameterLowerBound(q.data(), i, r.nominal[i] - half_range[i]);
@@ -296,6 +346,7 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
         const double factor = correlation_factor(ps[i], q);
         r.residual_correlation_inflation = std::max(r.residual_correlation_inflation, factor);
         sigma_m[i] = std::max(1e-5, 1e-3 * rms_mm(q, nullptr, nullptr, &ps[i])) * std::sqrt(factor);
+        offset_sigma[i] = view_wander_m(ps[i], q, sigma_m[i]);
       }
       continue;
     }
@@ -315,6 +366,8 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
     for (int i = 0; i < 4; ++i) r.determined[i] = r.sigma[i] < 0.5 * prior_sigma[i];
   }
   r.solved = q;
+  r.pass_offset_m = offset;
+  r.pass_offset_sigma_m = offset_sigma;
   r.rms_after_mm = rms_mm(q, nullptr, nullptr);
   for (const PassData& d : passes) r.samples_invalid += d.laser2_invalid;
   r.ceres_report = summary.BriefReport();
@@ -356,6 +409,10 @@ std::string summary(const CalibrationResult& r, const std::string& id) {
   s << "  time offset: " << r.time_offset_note << "\n";
   s << "  1-sigma includes up to a factor " << std::setprecision(2) << std::sqrt(r.residual_correlation_inflation)
     << " for correlated residuals\n";
+  s << "  offset between the lasers' views per pass (body-motion error; prior from their wander elsewhere):";
+  for (size_t i = 0; i < r.pass_offset_m.size(); ++i)
+    s << " " << std::setprecision(3) << 1e3 * r.pass_offset_m[i] << " mm (prior " << 1e3 * r.pass_offset_sigma_m[i] << ")";
+  s << "\n";
   s << "  correlation:\n";
   for (int i = 0; i < 4; ++i) {
     s << "    ";

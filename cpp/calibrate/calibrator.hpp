@@ -33,6 +33,7 @@ struct CalibrationResult {
   bool time_offset_solved = false;
   std::string time_offset_note;
   double coarse_shift_m = 0.0;
+  std::vector<double> pass_offset_m, pass_offset_sigma_m;  // per pass: the lasers' views' offset, its prior
   double residual_correlation_inflation = 1.0;  // the largest pass's factor for correlated residuals
   double rms_before_mm = 0.0, rms_after_mm = 0.0;
   size_t samples_used = 0, samples_outside_profile = 0, samples_invalid = 0;

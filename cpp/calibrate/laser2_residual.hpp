@@ -48,23 +48,43 @@ struct Laser2Residual {
                  double sigma_m)
       : s_(s), p_(p), lf_(cg_to_front_axle_m), hcg_(cg_height_m), sigma_(sigma_m) {}
 
+  // q: the geometry; offset: this pass's offset between the lasers' views (see PassOffsetPrior).
   template <typename T>
-  bool operator()(const T* const q, T* residual) const {
+  bool operator()(const T* const q, const T* const offset, T* residual) const {
     T foot_x, road, h1;
     laser2_point(s_, q, lf_, hcg_, &foot_x, &road);
     p_.interp->Evaluate((foot_x - p_.x0_m) / p_.spacing_m, &h1);
-    residual[0] = (road - h1) / sigma_;
+    residual[0] = (road - h1 - offset[0]) / sigma_;
     return true;
   }
 
   static ceres::CostFunction* Create(const Laser2Sample& s, const Laser1Profile& p, double lf, double hcg,
                                      double sigma_m) {
-    return new ceres::AutoDiffCostFunction<Laser2Residual, 1, 4>(new Laser2Residual(s, p, lf, hcg, sigma_m));
+    return new ceres::AutoDiffCostFunction<Laser2Residual, 1, 4, 1>(new Laser2Residual(s, p, lf, hcg, sigma_m));
   }
 
   Laser2Sample s_;
   const Laser1Profile& p_;
   double lf_, hcg_, sigma_;
+};
+
+// A pass's offset between laser 2's road and laser 1's: the body-motion estimate's error changes
+// between the instants the two lasers see a point (a pitch error times the lasers' spacing, a heave
+// rate error times the delay). It stays nearly constant through the short bump window, where it
+// cannot be told from the mount height (and, through their -1 correlation, the beam angle), so
+// it is a per-pass parameter with a prior: r = offset / sigma, sigma = how much the two lasers'
+// views wander against each other, at low frequency, over the rest of the pass.
+struct PassOffsetPrior {
+  explicit PassOffsetPrior(double sigma_m) : sigma_(sigma_m) {}
+  template <typename T>
+  bool operator()(const T* const offset, T* r) const {
+    r[0] = offset[0] / sigma_;
+    return true;
+  }
+  static ceres::CostFunction* Create(double sigma_m) {
+    return new ceres::AutoDiffCostFunction<PassOffsetPrior, 1, 1>(new PassOffsetPrior(sigma_m));
+  }
+  double sigma_;
 };
 
 // The config's value of each parameter as a prior with its stated uncertainty: r = (q - q0) / s.
