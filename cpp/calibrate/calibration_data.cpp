@@ -48,7 +48,7 @@ PassData extract_pass(const SystemConfig& config, const std::string& path, int l
         BodyState b0;
         if (!est.body_state_at(p.utime - 10000, &b0)) b0 = b;
         const double dt = (b1.utime - b0.utime) * 1e-6;
-        out.laser2.push_back({p.d, b.heave_m, b.pitch_rad, b.distance_m, (b1.heave_m - b0.heave_m) / dt,
+        out.laser2.push_back({p.d, b.heave_m, b.pitch_rad, b.output_distance_m, (b1.heave_m - b0.heave_m) / dt,
                               (b1.pitch_rad - b0.pitch_rad) / dt, b.speed_mps});
         speed_sum += b.speed_mps;
       } else {

@@ -10,6 +10,7 @@ BodyState lerp(const BodyState& a, const BodyState& b, int64_t utime) {
   s.heave_m = a.heave_m + f * (b.heave_m - a.heave_m);
   s.pitch_rad = a.pitch_rad + f * (b.pitch_rad - a.pitch_rad);
   s.distance_m = a.distance_m + f * (b.distance_m - a.distance_m);
+  s.output_distance_m = a.output_distance_m + f * (b.output_distance_m - a.output_distance_m);
   s.speed_mps = a.speed_mps + f * (b.speed_mps - a.speed_mps);
   s.valid = a.valid && b.valid;
   s.stopped = a.stopped || b.stopped;

@@ -12,7 +12,11 @@ struct BodyState {
   int64_t utime = 0;
   double heave_m = 0.0;
   double pitch_rad = 0.0;
-  double distance_m = 0.0;   // front axle path position
+  double distance_m = 0.0;   // front axle path position (the estimator's own, causal)
+  // The position reported with outputs: distance_m, or in offline mode the smoothed one (the
+  // body-motion estimate and the road map keep the causal one, so that offline heights are
+  // exactly the default mode's).
+  double output_distance_m = 0.0;
   double speed_mps = 0.0;
   bool stopped = false;
   bool valid = false;

@@ -159,10 +159,11 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
   const double accel_x_meas = (imu.accel_mps2[0] + imu.accel_mps2[2] * std::sin(pitch_estimate_)) / std::cos(pitch_estimate_);
   speed_.propagate(imu.utime, accel_x_meas);
   if (recorder_) recorder_->add_accel(imu.utime, accel_x_meas);
-  double speed_mps = speed_.speed_mps(), distance_m = speed_.distance_m();
-  bool stopped = speed_.stopped();
-  if (track_ && track_->at(track_segment_, imu.utime, &track_cursor_, &speed_mps, &distance_m))
-    stopped = speed_mps < config_.estimator.min_speed_mps;
+  const double speed_mps = speed_.speed_mps(), distance_m = speed_.distance_m();
+  const bool stopped = speed_.stopped();
+  double output_distance_m = distance_m, smoothed_speed_mps = 0.0;
+  if (track_ && !track_->at(track_segment_, imu.utime, &track_cursor_, &smoothed_speed_mps, &output_distance_m))
+    output_distance_m = distance_m;
 
   InertialInput in;
   in.dt_s = dt;
@@ -207,6 +208,7 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
   b.heave_m = m.heave_m;
   b.pitch_rad = m.pitch_rad;
   b.distance_m = distance_m;
+  b.output_distance_m = output_distance_m;
   b.speed_mps = speed_mps;
   b.stopped = stopped;
   // Valid once the speed (and so the position along the path) is known well enough, and the
@@ -264,10 +266,12 @@ InputResult Estimator::add_laser(const LaserSample& s, ProfilePoint* out) {
   out->body_heave_m = b.heave_m;
   out->body_pitch_rad = b.pitch_rad;
   out->height_m = p.height_m;
-  out->distance_m = b.distance_m + p.footprint_ahead_of_axle_m;
-  out->valid = b.valid && !b.stopped && std::isfinite(p.height_m) && std::isfinite(out->distance_m);
+  out->distance_m = b.output_distance_m + p.footprint_ahead_of_axle_m;
+  const double map_distance_m = b.distance_m + p.footprint_ahead_of_axle_m;
+  out->valid = b.valid && !b.stopped && std::isfinite(p.height_m) && std::isfinite(out->distance_m) &&
+               std::isfinite(map_distance_m);
   if (out->valid) {
-    map_.add(s.laser_index, out->distance_m, out->height_m);
+    map_.add(s.laser_index, map_distance_m, out->height_m);
     last_laser_ok_utime_ = s.utime;
   } else {
     map_.break_line(s.laser_index);
@@ -279,7 +283,7 @@ const Preview& Estimator::preview() {
   const bool have = !history_.empty();
   const BodyState& b = have ? history_.newest() : BodyState{};
   preview_.utime = b.utime;
-  preview_.front_axle_distance_m = b.distance_m;
+  preview_.front_axle_distance_m = b.output_distance_m;
   preview_.speed_mps = b.speed_mps;
   for (size_t i = 0; i < preview_.height_m.size(); ++i) {
     double h = 0.0;

@@ -63,8 +63,9 @@ class Estimator {
   InputResult add_laser(const LaserSample& s, ProfilePoint* out);
 
   // Offline (two passes over a log): the first records what the speed filter sees into
-  // `recorder`; the second takes speed and distance from the smoothed `track` instead of the
-  // causal filter (whose variance still gates validity). Both pointers must outlive the
+  // `recorder`; the second reports positions (profile points, preview) from the smoothed
+  // `track`. Everything else (body motion, the road map under the wheels, validity) keeps the
+  // causal filter, so heights are exactly the default mode's. Both pointers must outlive the
   // estimator; nullptr turns either off.
   void record_travel(SpeedSmoother* recorder) { recorder_ = recorder; }
   void use_travel(const TravelTrack* track) { track_ = track; track_segment_ = 0; track_cursor_ = 0; }
