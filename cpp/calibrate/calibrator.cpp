@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <map>
 #include <numeric>
 #include <iomanip>
@@ -21,6 +22,7 @@ constexpr double kTimeOffsetPriorSigmaS = 0.02;
 constexpr double kMinSpeedRatioForTimeOffset = 1.3;
 constexpr double kWanderBinM = 0.5;         // the lasers' views compared over this much road
 constexpr double kMinOffsetSigmaM = 1e-6;
+constexpr size_t kAllPasses = SIZE_MAX;
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -205,40 +207,40 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
   // Each pass's offset between the lasers' views (PassOffsetPrior), solved in the second round.
   std::vector<double> offset(ps.size(), 0.0), offset_sigma(ps.size(), 0.0);
   // Residual RMS of laser 2 against laser 1's profile, over all passes or only pass `only`.
-  auto rms_mm = [&](const std::array<double, 4>& qq, size_t* used, size_t* outside, const Pass* only = nullptr) {
+  auto rms_mm = [&](const std::array<double, 4>& qq, size_t only = kAllPasses) {
     double sum = 0;
-    size_t n = 0, out = 0;
-    for (const Pass& p : ps)
+    size_t n = 0;
+    for (size_t i = 0; i < ps.size(); ++i) {
+      if (only != kAllPasses && only != i) continue;
+      const Pass& p = ps[i];
       for (const Laser2Sample& s : p.data->laser2) {
-        if (only && only != &p) break;
         double x, z;
         laser2_point(s, qq.data(), lf, hcg, &x, &z);
-        if (!in_window(p, s, x)) continue;
-        if (!on_profile(p, x)) { ++out; continue; }
+        if (!in_window(p, s, x) || !on_profile(p, x)) continue;
         double h1;
         p.profile.interp->Evaluate((x - p.profile.x0_m) / p.profile.spacing_m, &h1);
-        h1 += offset[static_cast<size_t>(&p - ps.data())];
+        h1 += offset[i];
         sum += (z - h1) * (z - h1);
         ++n;
       }
-    if (used) *used = n;
-    if (outside) *outside = out;
+    }
     return n ? 1e3 * std::sqrt(sum / n) : NAN;
   };
-  r.rms_before_mm = rms_mm(r.nominal, nullptr, nullptr);
+  r.rms_before_mm = rms_mm(r.nominal);
 
   // The residuals of a pass are not independent (the body-motion estimate's errors and laser 1's
   // interpolation errors run along it): its integrated autocorrelation 1 + 2 sum(rho_k) is the
   // factor by which its residuals count as fewer independent ones. Each pass is whitened by its
   // residual RMS times the square root of this factor.
-  auto correlation_factor = [&](const Pass& p, const std::array<double, 4>& qq) {
+  auto correlation_factor = [&](size_t pass, const std::array<double, 4>& qq) {
+    const Pass& p = ps[pass];
     std::vector<double> e;
     for (const Laser2Sample& smp : p.data->laser2) {
       double x, z, h1;
       laser2_point(smp, qq.data(), lf, hcg, &x, &z);
       if (!in_window(p, smp, x) || !on_profile(p, x)) continue;
       p.profile.interp->Evaluate((x - p.profile.x0_m) / p.profile.spacing_m, &h1);
-      e.push_back(z - h1 - offset[static_cast<size_t>(&p - ps.data())]);
+      e.push_back(z - h1 - offset[pass]);
     }
     if (e.size() < 20) return 1.0;
     const double mean = std::accumulate(e.begin(), e.end(), 0.0) / static_cast<double>(e.size());
@@ -301,15 +303,14 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
   for (int round = 0; round < 2; ++round) {
     ceres::Problem problem;
     size_t used = 0;
-    for (const Pass& p : ps)
-      for (const Laser2Sample& s : p.data->laser2) {
+    for (size_t i = 0; i < ps.size(); ++i)
+      for (const Laser2Sample& s : ps[i].data->laser2) {
         double x, z;
         laser2_point(s, q.data(), lf, hcg, &x, &z);
-        if (!in_window(p, s, x)) continue;
-        if (!on_profile(p, x)) { if (round == 0) ++r.samples_outside_profile; continue; }
-        const size_t pi = static_cast<size_t>(&p - ps.data());
-        problem.AddResidualBlock(Laser2Residual::Create(s, p.profile, lf, hcg, sigma_m[pi]),
-                                 new ceres::HuberLoss(o.huber_scale), q.data(), &offset[pi]);
+        if (!in_window(ps[i], s, x)) continue;
+        if (!on_profile(ps[i], x)) { if (round == 0) ++r.samples_outside_profile; continue; }
+        problem.AddResidualBlock(Laser2Residual::Create(s, ps[i].profile, lf, hcg, sigma_m[i]),
+                                 new ceres::HuberLoss(o.huber_scale), q.data(), &offset[i]);
         ++used;
       }
     if (used < o.min_samples) {
@@ -343,9 +344,9 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
     }
     if (round == 0) {
       for (size_t i = 0; i < ps.size(); ++i) {
-        const double factor = correlation_factor(ps[i], q);
+        const double factor = correlation_factor(i, q);
         r.residual_correlation_inflation = std::max(r.residual_correlation_inflation, factor);
-        sigma_m[i] = std::max(1e-5, 1e-3 * rms_mm(q, nullptr, nullptr, &ps[i])) * std::sqrt(factor);
+        sigma_m[i] = std::max(1e-5, 1e-3 * rms_mm(q, i)) * std::sqrt(factor);
         offset_sigma[i] = view_wander_m(ps[i], q, sigma_m[i]);
       }
       continue;
@@ -368,7 +369,7 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
   r.solved = q;
   r.pass_offset_m = offset;
   r.pass_offset_sigma_m = offset_sigma;
-  r.rms_after_mm = rms_mm(q, nullptr, nullptr);
+  r.rms_after_mm = rms_mm(q);
   for (const PassData& d : passes) r.samples_invalid += d.laser2_invalid;
   r.ceres_report = summary.BriefReport();
   r.ok = true;

@@ -25,11 +25,6 @@ bool within(const std::array<double, N>& a, double limit) {
 }
 bool sane_utime(int64_t t) { return t > 0 && t < kMaxUtime; }
 
-SpeedNoise speed_noise(const EstimatorParams& e) {
-  return {e.gps_speed_sigma_mps, e.accel_noise_density_mps2_per_rthz, e.accel_bias_sigma_mps2,
-          e.accel_bias_drift_mps2_per_rts};
-}
-
 double max_footprint_ahead_m(const SystemConfig& c) {
   double m = 0.0;
   for (const LaserParams& l : c.lasers)

@@ -9,6 +9,11 @@ namespace {
 constexpr double kGateSigmas = 5.0;  // innovation gate of the GPS update
 }
 
+SpeedNoise speed_noise(const EstimatorParams& e) {
+  return {e.gps_speed_sigma_mps, e.accel_noise_density_mps2_per_rthz, e.accel_bias_sigma_mps2,
+          e.accel_bias_drift_mps2_per_rts};
+}
+
 SpeedEstimator::SpeedEstimator(bool fused, const SpeedNoise& noise, double min_speed, double history_s)
     : fused_(fused), noise_(noise), min_speed_(min_speed) {
   hist_.resize(static_cast<size_t>(std::max(16.0, history_s * 400.0)));

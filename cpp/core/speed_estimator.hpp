@@ -13,6 +13,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/params.hpp"
+
 namespace roadprofile {
 
 struct SpeedNoise {
@@ -21,6 +23,9 @@ struct SpeedNoise {
   double accel_bias_sigma_mps2 = 0.05;
   double accel_bias_drift_mps2_per_rts = 0.001;
 };
+
+// The config's noise figures for this model (the causal filter and the offline smoother).
+SpeedNoise speed_noise(const EstimatorParams& e);
 
 class SpeedEstimator {
  public:

@@ -32,9 +32,7 @@ SpeedSmoother::SpeedSmoother(const SpeedNoise& noise, double min_speed_mps)
     : noise_(noise), min_speed_mps_(min_speed_mps), recordings_(1) {}
 
 SpeedSmoother::SpeedSmoother(const EstimatorParams& e)
-    : SpeedSmoother({e.gps_speed_sigma_mps, e.accel_noise_density_mps2_per_rthz, e.accel_bias_sigma_mps2,
-                     e.accel_bias_drift_mps2_per_rts},
-                    e.min_speed_mps) {}
+    : SpeedSmoother(speed_noise(e), e.min_speed_mps) {}
 
 void SpeedSmoother::add_accel(int64_t utime, double accel_x_mps2) {
   std::vector<Step>& steps = recordings_.back().steps;

@@ -21,7 +21,6 @@
 #include <cstdint>
 #include <vector>
 
-#include "core/params.hpp"
 #include "core/speed_estimator.hpp"
 
 namespace roadprofile {
