@@ -7,6 +7,7 @@ add_library(rp_core STATIC
   core/speed_smoother.cpp
   core/suspension_model.cpp
   core/body_motion.cpp
+  core/pitch_filters.cpp
   core/body_history.cpp
   core/preview_map.cpp
   core/estimator.cpp

@@ -72,26 +72,30 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   road_rear_prev_ = rr;
   model_.step(u, in.dt_s);
   const double ref = model_.pitch_rad();
-  if (!started_) { pitch_ = ref; q_prev_ = in.pitch_rate_radps; started_ = true; }
+  if (!started_) {
+    projection_pitch_.reset(ref);
+    if (offsets_known_) profile_pitch_.restart_state(ref); else profile_pitch_.reset(ref);
+    q_prev_ = in.pitch_rate_radps;
+    started_ = true;
+  }
   const double w = 1.0 / p_.pitch_reference_time_constant_s;
   const double warm_pitch = std::exp(-elapsed_s_ / kWarmupPitchTimeConstantS);
   const double w_now = w + (kWarmupPitchRateRadps - w) * warm_pitch;
-  // Warm restart: the state's gain warms up, the bias's (k2) does not.
-  const double k1 = 2.0 * 0.7 * w_now, k2 = offsets_known_ ? w * w : w_now * w_now;
-  const double e = ref - pitch_;
-  bias_ -= k2 * e * in.dt_s;
-  // Trapezoidal integration of the rate: no half-sample lag at the body modes.
-  pitch_ += (0.5 * (q_prev_ + in.pitch_rate_radps) - bias_ + k1 * e) * in.dt_s;
-  q_prev_ = in.pitch_rate_radps;
+  // Warm restart: the state's gains warm up, the bias's do not.
+  const double w_bias = offsets_known_ ? w : w_now;
+  const double q = in.pitch_rate_radps;
+  const double theta = projection_pitch_.step(q_prev_, q, ref, w_now, w_bias, in.dt_s);
+  const double pitch = profile_pitch_.step(q_prev_, q, ref, w_now, w_bias, in.dt_s);
+  q_prev_ = q;
 
   if (offsets_known_)
     heave_.set_corners_radps(2.0 * M_PI * fc_nominal, wc);
   else
     heave_.set_corner_radps(wc);
-  const double c = std::cos(pitch_), s = std::sin(pitch_);
+  const double c = std::cos(theta), s = std::sin(theta);
   const double a_z = c * in.accel_z_mps2 - s * in.accel_x_mps2 - kGravityMps2;
   const double z = model_.heave_m() + heave_.step(a_z - model_.heave_accel_mps2(), in.dt_s);
-  return {z, pitch_};
+  return {z, pitch};
 }
 
 }  // namespace roadprofile

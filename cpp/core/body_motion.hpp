@@ -2,6 +2,7 @@
 #pragma once
 
 #include "core/params.hpp"
+#include "core/pitch_filters.hpp"
 #include "core/suspension_model.hpp"
 #include "core/signal_filters.hpp"
 
@@ -44,9 +45,10 @@ class PaperBodyMotion {
 // Default mode: complementary filters around the suspension model.
 // Model: SuspensionModel driven by the road under the wheels (the lasers' own profile, its slow
 // level removed so the road -> body -> road loop has no gain at DC) and the braking moment.
-// Pitch: a PI complementary filter, theta' = q - b + k1 (theta_m - theta), b' = -k2 (theta_m -
-// theta): high frequencies from the gyro, low frequencies from the model (which holds a steady
-// pitch under steady braking), and the gyro bias b estimated on the way.
+// Pitch: complementary filters (pitch_filters.hpp) with high frequencies from the gyro and low
+// frequencies from the model (which holds a steady pitch under steady braking): a third-order one
+// for the profile (the model's error at the pitch mode hardly leaks in) and a PI one, right at low
+// frequencies, to project gravity and braking out of the accelerometers.
 // Heave: z = z_m + HPDI(a_z - a_m): the model's heave plus the double-integrated, third-order
 // high-passed part of the measured vertical acceleration a_z = cos(theta) f_z - sin(theta) f_x - g
 // that the model did not predict (a_m: the model's heave acceleration). The high-pass corner is
@@ -62,7 +64,7 @@ class ComplementaryBodyMotion {
   // (a fast re-learn mistakes body motion for bias, and the heave integrator turns that into a
   // slow transient of tens of centimetres).
   void restart_after_gap();
-  double gyro_bias_radps() const { return bias_; }
+  double gyro_bias_radps() const { return projection_pitch_.bias_radps(); }
   double model_heave_m() const { return model_.heave_m(); }
   double model_pitch_rad() const { return model_.pitch_rad(); }
   double heave_corner_hz() const { return heave_.corner_radps() / (2 * M_PI); }
@@ -73,7 +75,9 @@ class ComplementaryBodyMotion {
   double road_level_m_ = 0.0, road_level_rear_m_ = 0.0, road_front_prev_ = 0.0, road_rear_prev_ = 0.0;
   bool have_level_front_ = false, have_level_rear_ = false;
   HighPassDoubleIntegrator heave_;
-  double pitch_ = 0.0, bias_ = 0.0, q_prev_ = 0.0;
+  ThirdOrderPitchFilter profile_pitch_;
+  PiPitchFilter projection_pitch_;
+  double q_prev_ = 0.0;
   double elapsed_s_ = 0.0;
   bool started_ = false;
   bool offsets_known_ = false;  // warm restart: only the states warm up

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <complex>
 
+#include "core/pitch_filters.hpp"
 #include "core/signal_filters.hpp"
 
 using namespace roadprofile;
@@ -103,4 +104,90 @@ TEST(HighPassDoubleIntegrator, StartsAtRestWhateverTheFirstSample) {
   HighPassDoubleIntegrator hp;
   hp.set_corner_radps(2 * M_PI * 0.05);
   for (int k = 0; k < 2000; ++k) EXPECT_NEAR(hp.step(9.8 + 0.05, 0.005), 0.0, 1e-12);
+}
+
+namespace {
+// Pitch from a reference sin(w t) and a silent gyro: the reference's low-pass at w.
+template <class Filter>
+std::complex<double> pitch_response_to_reference(double f_hz, double corner_radps) {
+  const double dt = 0.005, w = 2 * M_PI * f_hz;
+  Filter filter;
+  filter.reset(0.0);
+  std::vector<double> t, y;
+  for (int k = 1; k <= 200 * 120; ++k) {
+    const double tk = k * dt;
+    y.push_back(filter.step(0.0, 0.0, std::sin(w * tk), corner_radps, corner_radps, dt));
+    t.push_back(tk);
+  }
+  return response(t, y, w, t.back() - std::floor((t.back() - 60.0) * f_hz) / f_hz);
+}
+}  // namespace
+
+TEST(PitchFilters, TheReferenceLeaksInAtThePitchModeAsTheirLowPassesSay) {
+  // GIVEN: the model's pitch wrong by a sine at the body's pitch mode and at the heave mode, the
+  // gyro exact (here: zero), w = 1/3 rad/s (the default 3 s time constant)
+  const double wc = 1.0 / 3.0;
+  for (double f : {1.1, 1.5}) {
+    const std::complex<double> s(0, 2 * M_PI * f);
+    const std::complex<double> lp2 = (1.4 * wc * s + wc * wc) / (s * s + 1.4 * wc * s + wc * wc);
+    const std::complex<double> lp3 = (3 * wc * wc * s + wc * wc * wc) / std::pow(s + wc, 3);
+    // THEN: the PI filter passes LP2 = (k1 s + k2) / (s^2 + k1 s + k2) of the error, ~5 %
+    const std::complex<double> pi = pitch_response_to_reference<PiPitchFilter>(f, wc);
+    EXPECT_NEAR(std::abs(pi), std::abs(lp2), 0.02 * std::abs(lp2)) << f;
+    EXPECT_GT(std::abs(pi), 0.04) << f;
+    // AND: the third-order filter passes LP3 = (3 w^2 s + w^3) / (s + w)^3: 2.1 w / omega of LP2,
+    // a tenth at these modes
+    const std::complex<double> third = pitch_response_to_reference<ThirdOrderPitchFilter>(f, wc);
+    EXPECT_NEAR(std::abs(third), std::abs(lp3), 0.05 * std::abs(lp3)) << f;
+    EXPECT_LT(std::abs(third), 0.12 * std::abs(pi)) << f;
+  }
+}
+
+TEST(PitchFilters, AConstantGyroBiasLeavesNoPitchErrorAndIsEstimated) {
+  // GIVEN: the body level (reference 0), a gyro reading its bias of 0.1 deg/s (the plant's 1 sigma)
+  const double bias = 0.0017, dt = 0.005, wc = 1.0 / 3.0;
+  PiPitchFilter pi;
+  ThirdOrderPitchFilter third;
+  pi.reset(0.0);
+  third.reset(0.0);
+  double peak = 0;
+  for (int k = 0; k < 200 * 120; ++k) {
+    pi.step(bias, bias, 0.0, wc, wc, dt);
+    third.step(bias, bias, 0.0, wc, wc, dt);
+    peak = std::max(peak, std::abs(third.pitch_rad()));
+  }
+  // THEN: both return to zero pitch (a double zero of HP at DC for the third-order one) and know the bias
+  EXPECT_LT(std::abs(pi.pitch_rad()), 1e-6);
+  EXPECT_LT(std::abs(third.pitch_rad()), 1e-6);
+  EXPECT_NEAR(pi.bias_radps(), bias, 1e-7);
+  EXPECT_NEAR(third.bias_radps(), bias, 1e-7);
+  EXPECT_LT(peak, 3.0 * bias / wc);  // a bounded transient on the way
+}
+
+TEST(PitchFilters, FollowAPitchTheGyroSeesExactlyWhateverTheReferenceLag) {
+  // GIVEN: a steady braking pitch of 20 mrad reached in 0.5 s, seen exactly by the gyro, and a
+  // reference that is right only at rest (a step 1 s late)
+  const double dt = 0.005, wc = 1.0 / 3.0, step_rad = 0.02;
+  PiPitchFilter pi;
+  ThirdOrderPitchFilter third;
+  pi.reset(0.0);
+  third.reset(0.0);
+  double q_prev = 0, worst_pi = 0, worst_third = 0;
+  for (int k = 1; k <= 200 * 60; ++k) {
+    const double t = k * dt;
+    const double theta = t < 1.0 ? 0.0 : (t < 1.5 ? step_rad * (t - 1.0) / 0.5 : step_rad);
+    const double q = (t > 1.0 && t <= 1.5) ? step_rad / 0.5 : 0.0;
+    const double ref = t < 2.5 ? 0.0 : step_rad;
+    pi.step(q_prev, q, ref, wc, wc, dt);
+    third.step(q_prev, q, ref, wc, wc, dt);
+    q_prev = q;
+    worst_pi = std::max(worst_pi, std::abs(pi.pitch_rad() - theta));
+    worst_third = std::max(worst_third, std::abs(third.pitch_rad() - theta));
+  }
+  // THEN: the reference's 1 s error pulls each only by the low-pass's share of it, and both
+  // settle on the braking pitch
+  EXPECT_LT(worst_pi, 0.5 * step_rad);
+  EXPECT_LT(worst_third, 0.5 * step_rad);
+  EXPECT_NEAR(pi.pitch_rad(), step_rad, 1e-5);
+  EXPECT_NEAR(third.pitch_rad(), step_rad, 1e-5);
 }

@@ -1,0 +1,49 @@
+// Body pitch from the pitch-rate gyro and a low-frequency reference (the suspension model's pitch,
+// which holds the steady pitch of braking). Two complementary filters, for two uses:
+//
+// - PiPitchFilter, theta' = q - b + k1 (ref - theta), b' = -k2 (ref - theta), k1 = 1.4 w,
+//   k2 = w^2: the reference enters through LP2 = (k1 s + k2) / (s^2 + k1 s + k2), which follows a
+//   step of the reference without overshoot-ringing. It also estimates the gyro bias b. Its
+//   estimate is right at low frequencies, so it projects gravity and braking out of the
+//   accelerometers (an error there is integrated twice into heave).
+// - ThirdOrderPitchFilter, theta = q / s + C(s) (ref - theta), C = (3 w^2 s + w^3) / (s^2 (s + 3 w)):
+//   the reference enters through LP3 = (3 w^2 s + w^3) / (s + w)^3, the gyro through
+//   HP3 = s^2 (s + 3 w) / (s + w)^3. LP3 falls as 3 w^2 / s^2 where LP2 falls as 1.4 w / s, so at
+//   the body's pitch mode (1.5 Hz, w = 1/3 rad/s) the model's error leaks in at 0.4 % instead of
+//   5 %: this is the pitch the profile uses (lever arm, beam angle). HP3's double zero at DC
+//   rejects a constant gyro bias completely.
+#pragma once
+
+namespace roadprofile {
+
+class PiPitchFilter {
+ public:
+  void reset(double pitch_rad) { pitch_ = pitch_rad; }
+  // w_state_radps sets k1, w_bias_radps sets k2 (they differ during a warm restart, when the
+  // bias is known but the state is not).
+  double step(double q_prev_radps, double q_radps, double ref_rad, double w_state_radps,
+              double w_bias_radps, double dt_s);
+  double pitch_rad() const { return pitch_; }
+  double bias_radps() const { return bias_; }
+
+ private:
+  double pitch_ = 0.0, bias_ = 0.0;
+};
+
+class ThirdOrderPitchFilter {
+ public:
+  void reset(double pitch_rad) { pitch_ = pitch_rad; }
+  // Restart after a gap: a new state, the bias estimate (in the integral) kept.
+  void restart_state(double pitch_rad) { pitch_ = pitch_rad; lag_ = 0.0; }
+  // w_state_radps: the lag's and the proportional path's corner; w_bias_radps: the integral's.
+  double step(double q_prev_radps, double q_radps, double ref_rad, double w_state_radps,
+              double w_bias_radps, double dt_s);
+  double pitch_rad() const { return pitch_; }
+  // The correction's integral: minus the gyro bias once settled.
+  double bias_radps() const { return -integral_; }
+
+ private:
+  double pitch_ = 0.0, lag_ = 0.0, integral_ = 0.0;
+};
+
+}  // namespace roadprofile
