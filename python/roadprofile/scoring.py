@@ -35,7 +35,10 @@ def highpass_distance(x_m: np.ndarray, e: np.ndarray, wavelength_m: float = HIGH
     eg = np.interp(grid, x, e)
     sos = signal.butter(4, 1.0 / wavelength_m, "highpass", fs=1.0 / spacing_m, output="sos")
     pad = min(eg.size - 1, int(3 * wavelength_m / spacing_m))
-    return grid, signal.sosfiltfilt(sos, eg, padtype="even", padlen=pad)
+    # Odd padding (point reflection about the end sample) continues the error's slope past the
+    # ends, so that a slow drift (a wavelength far above the cut) scores as nothing; even padding
+    # would fold it into a kink at each end and score the kink as short-wave error.
+    return grid, signal.sosfiltfilt(sos, eg, padtype="odd", padlen=pad)
 
 
 @dataclass

@@ -1,0 +1,30 @@
+"""The scorer's high-pass against analytic signals: what it keeps and what it removes."""
+
+import numpy as np
+
+from roadprofile.scoring import HIGHPASS_WAVELENGTH_M, highpass_distance
+
+
+def _rms_inside(grid, hp, margin_m=1.0):
+    m = (grid > grid.min() + margin_m) & (grid < grid.max() - margin_m)
+    return float(np.sqrt(np.mean(hp[m] ** 2)))
+
+
+def test_a_slow_drift_of_the_error_scores_as_nothing_up_to_the_ends():
+    # GIVEN: 200 m of error that is a 0.1 m drift over a 400 m wavelength, ending mid-slope
+    x = np.arange(0.0, 200.0, 0.005)
+    e = 0.1 * np.sin(2 * np.pi * x / 400.0 + 0.3)
+    # WHEN: high-passed at 20 m
+    grid, hp = highpass_distance(x, e)
+    # THEN: a 4th-order Butterworth passes |H| = (20/400)^4 of it: 1e-6 m; the ends add no kink
+    assert _rms_inside(grid, hp) < 2e-5
+
+
+def test_a_short_wave_error_is_kept_at_its_amplitude():
+    # GIVEN: a 1 mm error at a 5 m wavelength on top of a slow drift
+    x = np.arange(0.0, 200.0, 0.005)
+    e = 1e-3 * np.sin(2 * np.pi * x / 5.0) + 0.05 * x / 200.0
+    grid, hp = highpass_distance(x, e)
+    # THEN: zero phase, |H(5 m)| = 1 / sqrt(1 + (5/20)^8): the RMS of the sine, 0.707 mm
+    expected = 1e-3 / np.sqrt(2) / np.sqrt(1 + (5.0 / HIGHPASS_WAVELENGTH_M) ** 8)
+    assert abs(_rms_inside(grid, hp) - expected) < 0.01 * expected
