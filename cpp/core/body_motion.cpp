@@ -19,7 +19,7 @@ BodyMotion PaperBodyMotion::step(const InertialInput& in) {
   const double z = pos_.step(v_prev_, v, in.dt_s);
   const double phi = pitch_.step(q_prev_, in.pitch_rate_radps, in.dt_s);
   a_prev_ = a; v_prev_ = v; q_prev_ = in.pitch_rate_radps;
-  return {z, phi};
+  return {z, phi, phi};
 }
 
 ComplementaryBodyMotion::ComplementaryBodyMotion(const EstimatorParams& p, const VehicleParams& v,
@@ -95,7 +95,7 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   const double c = std::cos(theta), s = std::sin(theta);
   const double a_z = c * in.accel_z_mps2 - s * in.accel_x_mps2 - kGravityMps2;
   const double z = model_.heave_m() + heave_.step(a_z - model_.heave_accel_mps2(), in.dt_s);
-  return {z, pitch};
+  return {z, pitch, theta};
 }
 
 }  // namespace roadprofile
