@@ -29,6 +29,7 @@ PassData extract_pass(const SystemConfig& config, const std::string& path, int l
   const TravelTrack track = smoothed_travel(one, path);
   Estimator est(one);
   est.use_travel(&track);
+  est.use_low_freq_pitch_for_profile(true);
   const std::string ch1 = config.lasers[static_cast<size_t>(laser1)].channel;
   const std::string ch2 = config.lasers[static_cast<size_t>(laser2)].channel;
   const LaserParams& l2 = config.lasers[static_cast<size_t>(laser2)];

@@ -26,8 +26,9 @@ struct InertialInput {
 struct BodyMotion {
   double heave_m = 0.0;
   double pitch_rad = 0.0;          // for the profile (lever arm, beam angle)
-  double gravity_pitch_rad = 0.0;  // for projecting gravity out of the accelerometers: the
-                                   // estimate that is right at low frequencies
+  double low_freq_pitch_rad = 0.0;  // the estimate that is right at low frequencies: for
+                                    // projecting gravity out of the accelerometers and for
+                                    // calibrating the beam angle (a constant)
 };
 
 constexpr double kGravityMps2 = 9.80665;

@@ -189,19 +189,19 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
   }
 
   BodyMotion m = paper_ ? paper_motion_.step(in) : complementary_.step(in);
-  if (!std::isfinite(m.heave_m) || !std::isfinite(m.pitch_rad) || !std::isfinite(m.gravity_pitch_rad)) {
+  if (!std::isfinite(m.heave_m) || !std::isfinite(m.pitch_rad) || !std::isfinite(m.low_freq_pitch_rad)) {
     // Cannot happen with finite inputs; if it ever does, restart rather than publish NaN.
     paper_motion_ = PaperBodyMotion(config_.estimator);
     complementary_ = ComplementaryBodyMotion(config_.estimator, config_.vehicle, dt);
     settle_until_utime_ = imu.utime + static_cast<int64_t>(kSettleAfterGapS * 1e6);
     m = {0.0, 0.0, 0.0};
   }
-  pitch_estimate_ = m.gravity_pitch_rad;
+  pitch_estimate_ = m.low_freq_pitch_rad;
 
   BodyState b;
   b.utime = imu.utime;
   b.heave_m = m.heave_m;
-  b.pitch_rad = m.pitch_rad;
+  b.pitch_rad = low_freq_pitch_profile_ ? m.low_freq_pitch_rad : m.pitch_rad;
   b.distance_m = distance_m;
   b.output_distance_m = output_distance_m;
   b.speed_mps = speed_mps;

@@ -69,6 +69,10 @@ class Estimator {
   // estimator; nullptr turns either off.
   void record_travel(SpeedSmoother* recorder) { recorder_ = recorder; }
   void use_travel(const TravelTrack* track) { track_ = track; track_segment_ = 0; track_cursor_ = 0; }
+  // Calibration: profile points on the pitch that is right at low frequencies (the PI filter's,
+  // body_motion.hpp) instead of the third-order filter's. The beam angle it solves is a constant,
+  // so the pitch it is solved against must hold its level; both lasers' views use the same one.
+  void use_low_freq_pitch_for_profile(bool on) { low_freq_pitch_profile_ = on; }
 
   // The preview at the newest body state. Returns a reference to an internal, preallocated buffer.
   const Preview& preview();
@@ -118,6 +122,7 @@ class Estimator {
   int64_t newest_utime_ = INT64_MIN;
   int64_t clock_reset_utime_ = INT64_MIN;
   double pitch_estimate_ = 0.0;
+  bool low_freq_pitch_profile_ = false;
   double road_front_m_ = 0.0, road_rear_m_ = 0.0;
   bool road_front_known_ = false, road_rear_known_ = false;
   SpeedSmoother* recorder_ = nullptr;
