@@ -2,15 +2,20 @@
 // estimate, encode), as fast as possible, without a log on disk. Prints resident memory and time
 // per message near the start and at the end, the range of the heave and pitch estimates, and any
 // non-finite output. A simple flat-ish road (sines) and noisy sensors at the paper's rates.
-//   rp-soak [--hours 24]
+// With --log PATH it writes the same data as an LCM log to PATH instead (6.2 GB for 24 h), for
+// roadprofile-estimator --replay: the same soak through the real binary and its log I/O.
+//   rp-soak [--hours 24] [--log PATH]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <random>
 #include <string>
 #include <unistd.h>
+
+#include <lcm/lcm-cpp.hpp>
 
 #include "estimator/estimator_node.hpp"
 #include "roadprofile/corner_accel_t.hpp"
@@ -38,8 +43,25 @@ std::vector<uint8_t> enc(const T& m) {
 
 int main(int argc, char** argv) {
   double hours = 24.0;
-  for (int i = 1; i + 1 < argc; ++i)
-    if (std::string(argv[i]) == "--hours") hours = std::atof(argv[i + 1]);
+  std::string log_path;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if ((a == "--hours" || a == "--log") && i + 1 >= argc) {
+      std::fprintf(stderr, "rp-soak: %s needs a value\n", a.c_str());
+      return 2;
+    }
+    if (a == "--hours") hours = std::atof(argv[++i]);
+    else if (a == "--log") log_path = argv[++i];
+    else {
+      std::fprintf(stderr, "usage: rp-soak [--hours 24] [--log PATH]\n");
+      return a == "--help" || a == "-h" ? 0 : 2;
+    }
+  }
+  std::unique_ptr<lcm::LogFile> log;
+  if (!log_path.empty()) {
+    log = std::make_unique<lcm::LogFile>(log_path, "w");
+    if (!log->good()) { std::fprintf(stderr, "rp-soak: cannot write %s\n", log_path.c_str()); return 2; }
+  }
   SystemConfig cfg;  // the paper's defaults
   double heave_min = 1e9, heave_max = -1e9, pitch_min = 1e9, pitch_max = -1e9;
   long nonfinite = 0, profiles = 0;
@@ -89,17 +111,29 @@ int main(int argc, char** argv) {
     const double h1 = 0.45 + z - 2.021 * std::sin(th), h2 = (0.45 + z - 1.631 * std::sin(th)) / std::cos(0.342 - th);
     l1.utime = t; l1.distance_m = h1 + 0.0001 * n(rng); l1.valid = true;
     l2.utime = t; l2.distance_m = h2 + 0.0001 * n(rng); l2.valid = true;
-    node.on_message("IMU", enc(imu).data(), imu.getEncodedSize());
-    node.on_message("CORNER_ACCEL", enc(corner).data(), corner.getEncodedSize());
-    node.on_message("LASER_1", enc(l1).data(), l1.getEncodedSize());
-    node.on_message("LASER_2", enc(l2).data(), l2.getEncodedSize());
-    msgs += 4;
+    auto send = [&](const char* channel, const std::vector<uint8_t>& data) {
+      if (log) {
+        lcm::LogEvent ev;
+        ev.eventnum = msgs;
+        ev.timestamp = t;
+        ev.channel = channel;
+        ev.datalen = static_cast<int32_t>(data.size());
+        ev.data = const_cast<uint8_t*>(data.data());
+        log->writeEvent(&ev);
+      } else {
+        node.on_message(channel, data.data(), static_cast<int>(data.size()));
+      }
+      ++msgs;
+    };
+    send("IMU", enc(imu));
+    send("CORNER_ACCEL", enc(corner));
+    send("LASER_1", enc(l1));
+    send("LASER_2", enc(l2));
     if (k % 40 == 20) {  // the GPS sample of 0.1 s ago
       sp.utime = t - 100000; sp.speed_mps = v + 0.05 * n(rng); sp.valid = true;
-      node.on_message("VEHICLE_SPEED", enc(sp).data(), sp.getEncodedSize());
-      ++msgs;
+      send("VEHICLE_SPEED", enc(sp));
     }
-    node.on_clock(t);
+    if (!log) node.on_clock(t);
     if ((k + 1) % report_every == 0) {
       const auto now = std::chrono::steady_clock::now();
       const double us = std::chrono::duration<double, std::micro>(now - clock).count() / double(msgs - msgs_window);
@@ -109,6 +143,10 @@ int main(int argc, char** argv) {
       if ((k + 1) % (report_every * 6) == 0 || k + 1 == steps)
         std::printf("  %6.1f h: resident %ld kB, %.3f us/message\n", (k + 1) * 0.005 / 3600, rss_kb(), us);
     }
+  }
+  if (log) {
+    std::printf("soak: wrote %lld messages (%.1f h of data) to %s\n", (long long)msgs, hours, log_path.c_str());
+    return 0;
   }
   const double us_end = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - clock).count() /
                         double(std::max<int64_t>(1, msgs - msgs_window));

@@ -83,11 +83,19 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
     std::cerr << "roadprofile-estimator: --output must not be the input log (it would be overwritten)\n";
     return 2;
   }
-  FILE* probe = std::fopen(in_path.c_str(), "rb");
-  if (!probe) { std::cerr << "roadprofile-estimator: cannot open " << in_path << ": " << std::strerror(errno) << "\n"; return 2; }
-  std::fseek(probe, 0, SEEK_END);
-  const long file_size = std::ftell(probe);
-  std::fclose(probe);
+  struct stat in_stat;
+  if (stat(in_path.c_str(), &in_stat) != 0) {
+    std::cerr << "roadprofile-estimator: cannot open " << in_path << ": " << std::strerror(errno) << "\n";
+    return 2;
+  }
+  if (!S_ISREG(in_stat.st_mode)) {
+    // LCM's log reader seeks back after each event; on a pipe that fails and it loses every
+    // other event without an error.
+    std::cerr << "roadprofile-estimator: " << in_path << " is not a regular file; LCM's log reader needs one "
+                 "(write the log to a file first)\n";
+    return 2;
+  }
+  const long file_size = static_cast<long>(in_stat.st_size);
   lcm::LogFile in(in_path, "r");
   if (!in.good()) { std::cerr << "roadprofile-estimator: cannot read " << in_path << " as an LCM log\n"; return 2; }
   lcm::LogFile out(out_path, "w");

@@ -2,6 +2,7 @@
 of the accuracy benchmark, same thresholds on the median), determinism, the Python module giving
 the same numbers, live on LCM giving the same numbers as replay, and bad input."""
 
+import os
 import subprocess
 import sys
 import time
@@ -215,3 +216,12 @@ def test_refuses_to_overwrite_its_input_and_names_bad_config_keys(bin_dir, sim_l
     r = subprocess.run([str(bin_dir / "roadprofile-estimator"), "--replay", str(tmp_path / "nope.lcmlog"), "--output",
                         str(tmp_path / "o.lcmlog")], capture_output=True, text=True, env=lcm_env())
     assert r.returncode == 2 and "cannot open" in r.stderr
+
+
+def test_refuses_a_log_on_a_pipe_rather_than_losing_half_of_it(bin_dir, tmp_path):
+    # LCM's log reader seeks back after each event: on a pipe it silently drops every other one.
+    fifo = tmp_path / "log.fifo"
+    os.mkfifo(fifo)
+    r = subprocess.run([str(bin_dir / "roadprofile-estimator"), "--replay", str(fifo), "--output", str(tmp_path / "o.lcmlog")],
+                       capture_output=True, text=True, env=lcm_env(), timeout=30)
+    assert r.returncode == 2 and "not a regular file" in r.stderr

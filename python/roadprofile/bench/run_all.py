@@ -46,7 +46,7 @@ def main(argv=None):
     p.add_argument("--seeds", type=int, default=10, help="seeds per accuracy scenario (default 10)")
     p.add_argument("--quick", action="store_true", help="2 seeds and 2-minute speed runs")
     a = p.parse_args(argv)
-    from roadprofile.bench import accuracy, calibration, latency, plant_speed, replay_speed
+    from roadprofile.bench import accuracy, calibration, latency, plant_speed, replay_soak, replay_speed
     from roadprofile.lcm_util import binary
     seeds = 2 if a.quick else a.seeds
     minutes = "2" if a.quick else "10"
@@ -61,6 +61,8 @@ def main(argv=None):
     print("== soak (memory, time per message, bounded outputs) ==")
     soak = subprocess.run([binary("rp-soak"), "--hours", "1" if a.quick else "24"], capture_output=True, text=True)
     print(soak.stdout)
+    print("== replay soak (the real binary over a 24 h log against 10 minutes) ==")
+    long_replay = replay_soak.main(["--hours", "1" if a.quick else "24"])
     print("== calibration Monte Carlo ==")
     cal = calibration.main(["--runs", "5" if a.quick else "50"])
     print("== estimator accuracy ==")
@@ -69,6 +71,7 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     soak_line = [l for l in soak.stdout.splitlines() if l.startswith("soak") or l.startswith("  heave")]
     (out / "results.json").write_text(json.dumps(dict(info, plant=plant, replay=replay, live=live, soak=soak.stdout,
+                                                      replay_soak=long_replay,
                                                       calibration=cal, accuracy=table), indent=1))
     m = info["machine"]
     md = [f"# Benchmark results\n",
@@ -85,7 +88,9 @@ def main(argv=None):
           f"estimator CPU **{live['cpu_percent_of_one_core']:.2f} % of one core** (target < 2 %); pinned to one core "
           f"(`--cpu`): p99 {live['pinned']['p99_us']:.0f} us, CPU **{live['pinned']['cpu_percent_of_one_core']:.2f} %**. "
           "Sensor channels at the paper's rates; the measuring process shares the cores",
-          "- soak (`build/bin/rp-soak`): " + " ".join(l.strip() for l in soak_line) + "\n",
+          "- soak (`build/bin/rp-soak`): " + " ".join(l.strip() for l in soak_line),
+          "- replay soak (`python -m roadprofile.bench.replay_soak`): "
+          + long_replay.get("summary", long_replay.get("skipped", "")) + "\n",
           "## Calibration\n", calibration.format_result(cal) + "\n",
           "## Estimator accuracy\n", accuracy.format_table(table, seeds)]
     (out / "results.md").write_text("\n".join(md) + "\n")
