@@ -1,6 +1,7 @@
 #include "calibrate/calibration_data.hpp"
 
 #include <lcm/lcm-cpp.hpp>
+#include <sys/stat.h>
 
 #include <cstdio>
 #include <stdexcept>
@@ -12,11 +13,11 @@
 namespace roadprofile::calib {
 
 PassData extract_pass(const SystemConfig& config, const std::string& path, int laser1, int laser2) {
-  FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) throw std::runtime_error(path + ": cannot open");
-  std::fseek(f, 0, SEEK_END);
-  const long size = std::ftell(f);
-  std::fclose(f);
+  struct stat st;
+  if (stat(path.c_str(), &st) != 0) throw std::runtime_error(path + ": cannot open");
+  // LCM's log reader seeks back after each event: on a pipe it silently drops every other one.
+  if (!S_ISREG(st.st_mode)) throw std::runtime_error(path + ": not a regular file (LCM's log reader needs one)");
+  const long size = static_cast<long>(st.st_size);
   lcm::LogFile log(path, "r");
   if (!log.good()) throw std::runtime_error(path + ": not an LCM log");
 

@@ -55,6 +55,9 @@ def read_log(path: str, channels: set[str] | None = None) -> LogContents:
     import lcm
     if not os.path.exists(path):
         raise LogError(f"{path}: no such file")
+    if not os.path.isfile(path):
+        # LCM's log reader seeks back after each event: on a pipe it silently drops every other one.
+        raise LogError(f"{path}: not a regular file (LCM's log reader needs one; write the log to a file first)")
     out = LogContents(path, size_bytes=os.path.getsize(path))
     with open(path, "rb") as f:
         head = f.read(4)
