@@ -8,6 +8,7 @@ add_library(rp_core STATIC
   core/suspension_model.cpp
   core/body_motion.cpp
   core/pitch_filters.cpp
+  core/braking_gain.cpp
   core/body_history.cpp
   core/preview_map.cpp
   core/estimator.cpp

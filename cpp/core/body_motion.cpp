@@ -24,11 +24,13 @@ BodyMotion PaperBodyMotion::step(const InertialInput& in) {
 
 ComplementaryBodyMotion::ComplementaryBodyMotion(const EstimatorParams& p, const VehicleParams& v,
                                                  double nominal_dt_s)
-    : p_(p), model_(v, nominal_dt_s) {}
+    : p_(p), model_(v, nominal_dt_s), brake_model_(v, nominal_dt_s) {}
 
 void ComplementaryBodyMotion::restart_after_gap() {
   if (!started_) return;
   model_.reset();
+  brake_model_.reset();
+  braking_gain_.restart_signals();
   have_level_front_ = have_level_rear_ = false;
   road_front_prev_ = road_rear_prev_ = 0.0;
   heave_.restart_integrators();
@@ -67,17 +69,21 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   SuspensionModel::Input u;
   const double drf = in.dt_s > 0 ? (rf - road_front_prev_) / in.dt_s : 0.0;
   const double drr = in.dt_s > 0 ? (rr - road_rear_prev_) / in.dt_s : 0.0;
-  u << rf, started_ ? drf : 0.0, rr, started_ ? drr : 0.0, model_.moment_per_accel() * in.long_accel_mps2;
+  u << rf, started_ ? drf : 0.0, rr, started_ ? drr : 0.0, 0.0;
   road_front_prev_ = rf;
   road_rear_prev_ = rr;
   model_.step(u, in.dt_s);
-  const double ref = model_.pitch_rad();
+  SuspensionModel::Input u_brake = SuspensionModel::Input::Zero();
+  u_brake(4) = brake_model_.moment_per_accel() * in.long_accel_mps2;
+  brake_model_.step(u_brake, in.dt_s);
   if (!started_) {
-    projection_pitch_.reset(ref);
-    if (offsets_known_) profile_pitch_.restart_state(ref); else profile_pitch_.reset(ref);
+    projection_pitch_.reset(model_pitch_rad());
+    if (offsets_known_) profile_pitch_.restart_state(model_pitch_rad()); else profile_pitch_.reset(model_pitch_rad());
     q_prev_ = in.pitch_rate_radps;
     started_ = true;
   }
+  braking_gain_.step(in.pitch_rate_radps, model_.pitch_rate_radps(), brake_model_.pitch_rate_radps(), in.dt_s);
+  const double ref = model_pitch_rad();
   const double w = 1.0 / p_.pitch_reference_time_constant_s;
   const double warm_pitch = std::exp(-elapsed_s_ / kWarmupPitchTimeConstantS);
   const double w_now = w + (kWarmupPitchRateRadps - w) * warm_pitch;
@@ -94,7 +100,8 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
     heave_.set_corner_radps(wc);
   const double c = std::cos(theta), s = std::sin(theta);
   const double a_z = c * in.accel_z_mps2 - s * in.accel_x_mps2 - kGravityMps2;
-  const double z = model_.heave_m() + heave_.step(a_z - model_.heave_accel_mps2(), in.dt_s);
+  const double model_accel = model_.heave_accel_mps2() + braking_gain_.gain() * brake_model_.heave_accel_mps2();
+  const double z = model_heave_m() + heave_.step(a_z - model_accel, in.dt_s);
   return {z, pitch, theta};
 }
 

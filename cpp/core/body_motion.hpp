@@ -1,6 +1,7 @@
 // Body heave and pitch estimators, one per mode. Each takes one inertial sample at a time.
 #pragma once
 
+#include "core/braking_gain.hpp"
 #include "core/params.hpp"
 #include "core/pitch_filters.hpp"
 #include "core/suspension_model.hpp"
@@ -47,7 +48,8 @@ class PaperBodyMotion {
 
 // Default mode: complementary filters around the suspension model.
 // Model: SuspensionModel driven by the road under the wheels (the lasers' own profile, its slow
-// level removed so the road -> body -> road loop has no gain at DC) and the braking moment.
+// level removed so the road -> body -> road loop has no gain at DC), plus its response to the
+// braking moment times a gain learnt from the gyro (braking_gain.hpp).
 // Pitch: complementary filters (pitch_filters.hpp) with high frequencies from the gyro and low
 // frequencies from the model (which holds a steady pitch under steady braking): a third-order one
 // for the profile (the model's error at the pitch mode hardly leaks in) and a PI one, right at low
@@ -68,13 +70,16 @@ class ComplementaryBodyMotion {
   // slow transient of tens of centimetres).
   void restart_after_gap();
   double gyro_bias_radps() const { return projection_pitch_.bias_radps(); }
-  double model_heave_m() const { return model_.heave_m(); }
-  double model_pitch_rad() const { return model_.pitch_rad(); }
+  double model_heave_m() const { return model_.heave_m() + braking_gain_.gain() * brake_model_.heave_m(); }
+  double model_pitch_rad() const { return model_.pitch_rad() + braking_gain_.gain() * brake_model_.pitch_rad(); }
+  double braking_gain() const { return braking_gain_.gain(); }
   double heave_corner_hz() const { return heave_.corner_radps() / (2 * M_PI); }
 
  private:
   EstimatorParams p_;
-  SuspensionModel model_;
+  SuspensionModel model_;        // driven by the road under the wheels
+  SuspensionModel brake_model_;  // driven by the braking moment at gain 1 (braking_gain.hpp)
+  BrakingGainEstimator braking_gain_;
   double road_level_m_ = 0.0, road_level_rear_m_ = 0.0, road_front_prev_ = 0.0, road_rear_prev_ = 0.0;
   bool have_level_front_ = false, have_level_rear_ = false;
   HighPassDoubleIntegrator heave_;

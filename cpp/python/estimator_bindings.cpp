@@ -89,6 +89,7 @@ void bind_estimator(py::module_& m) {
       .def_property_readonly("gyro_bias_radps", &Estimator::gyro_bias_radps)
       .def_property_readonly("model_heave_m", [](const Estimator& e) { return e.complementary_motion().model_heave_m(); })
       .def_property_readonly("model_pitch_rad", [](const Estimator& e) { return e.complementary_motion().model_pitch_rad(); })
+      .def_property_readonly("braking_gain", [](const Estimator& e) { return e.complementary_motion().braking_gain(); })
       .def_property_readonly("speed_mps", [](const Estimator& e) { return e.speed_estimator().speed_mps(); })
       .def_property_readonly("distance_m", [](const Estimator& e) { return e.speed_estimator().distance_m(); })
       .def_property_readonly("accel_bias_mps2", [](const Estimator& e) { return e.speed_estimator().accel_bias_mps2(); })
