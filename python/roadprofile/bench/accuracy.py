@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import subprocess
 import sys
 import tempfile
@@ -26,7 +27,8 @@ from roadprofile.scoring import score_log
 BUMP_AT_M = 30.0
 BUMP = (BUMP_AT_M, BUMP_AT_M + 0.35)
 
-# name -> (sim arguments, scored bump or None, the issue's targets for the default mode)
+# name -> (sim arguments, scored bump or None, the issue's targets for the default mode[, the plant's
+# vehicle keys scaled by these factors, the estimator keeping the config's])
 SCENARIOS = {
     "bump 10 km/h": (["--road", "bump", "--speed-kph", "10"], BUMP, dict(after_bump_rms_mm=2.0, bump_height_error_mm=1.5, position_drift_10m_cm=8)),
     "bump 30 km/h": (["--road", "bump", "--speed-kph", "30"], BUMP, dict(after_bump_rms_mm=0.8, bump_height_error_mm=0.5, position_drift_10m_cm=4)),
@@ -34,6 +36,10 @@ SCENARIOS = {
     "ISO C 500 m 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "500"], None, dict(rms_mm=0.6, preview_rms_mm=1.0)),
     "braking 3 m/s^2 from 40 km/h": (["--road", "bump", "--speed-kph", "40", "--brake-mps2", "3", "--brake-at-s", "1.5"], BUMP,
                                      dict(rms_mm=0.5, bump_height_error_mm=0.5, position_drift_10m_cm=8)),
+    # Robustness: the plant's car is not the config's. No target; the row shows what the estimator
+    # loses when the braking load transfer is 10 % off (braking_gain.hpp learns it from the gyro).
+    "braking, plant CG 10 % higher": (["--road", "bump", "--speed-kph", "40", "--brake-mps2", "3", "--brake-at-s", "1.5"],
+                                      BUMP, {}, {"cg_height_m": 1.1}),
     "ideal bump 30 km/h": (["--road", "bump", "--speed-kph", "30", "--ideal"], BUMP, dict(rms_mm=0.1, after_bump_rms_mm=0.1)),
     "ideal ISO C 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal"], None, dict(rms_mm=0.1)),
 }
@@ -44,12 +50,27 @@ MODE_FLAGS = {"paper": ["--mode", "paper"], "complementary": ["--mode", "complem
 METRICS = ("rms_mm", "after_bump_rms_mm", "bump_height_error_mm", "position_drift_10m_cm")
 
 
-def run_case(workdir: Path, name: str, args: list[str], seed: int, bump, config: str | None):
+def scaled_vehicle_config(workdir: Path, config: str | None, factors: dict) -> str:
+    """A copy of the config with some vehicle keys scaled (for the plant only)."""
+    from roadprofile.config import default_config_path
+    text = Path(config or default_config_path()).read_text()
+    for key, f in factors.items():
+        m = re.search(rf"^(\s*{key}:\s*)([-0-9.eE+]+)", text, re.M)
+        if not m:
+            raise KeyError(f"{key} is not a key of the config")
+        text = text[:m.start(2)] + repr(float(m.group(2)) * f) + text[m.end(2):]
+    out = workdir / ("plant_" + "_".join(f"{k}x{f}" for k, f in factors.items()) + ".yaml")
+    out.write_text(text)
+    return str(out)
+
+
+def run_case(workdir: Path, name: str, args: list[str], seed: int, bump, config: str | None, plant_factors=None):
     log = workdir / f"{abs(hash(name))}_{seed}.lcmlog"
     cmd = [sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", str(log), "--seed", str(seed),
            "--bump-at-m", str(BUMP_AT_M), *args]
-    if config:
-        cmd += ["--config", config]
+    plant_config = scaled_vehicle_config(workdir, config, plant_factors) if plant_factors else config
+    if plant_config:
+        cmd += ["--config", plant_config]
     subprocess.run(cmd, check=True)
     out = {}
     for mode in MODES:
@@ -139,10 +160,10 @@ def main(argv=None):
     t0 = time.monotonic()
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
-            args, bump, _ = SCENARIOS[name]
+            args, bump, _, *plant = SCENARIOS[name]
             results[name] = []
             for seed in range(a.first_seed, a.first_seed + a.seeds):
-                results[name].append(run_case(Path(tmp), name, args, seed, bump, a.config))
+                results[name].append(run_case(Path(tmp), name, args, seed, bump, a.config, plant[0] if plant else None))
                 print(f"  {name}: seed {seed} done ({time.monotonic() - t0:.0f} s)", file=sys.stderr)
     table = summarise(results)
     print(format_table(table, a.seeds))
