@@ -2,7 +2,7 @@
 
 rp-soak writes the data (the paper's sensor rates; 260 MB of log per hour) to a log in a
 temporary directory, the real estimator binary replays it with its log reading and writing, and
-its peak resident size (getrusage of the child) and throughput are compared with a replay of the
+its peak resident size and its size at the end (from /proc while it runs) and throughput are compared with a replay of the
 first 10 minutes. The log is deleted afterwards.
 
     python -m roadprofile.bench.replay_soak [--hours 24] [--dir DIR]
@@ -17,24 +17,39 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 
 from roadprofile.lcm_util import binary, lcm_env
 
 LOG_BYTES_PER_HOUR = 260e6
 
 
+def _status_kb(pid: int) -> dict:
+    """VmHWM (peak resident) and VmRSS of a running process, in kB; {} once it has exited."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            return {k: int(v.split()[0]) for k, v in (l.split(":", 1) for l in f) if k in ("VmHWM", "VmRSS")}
+    except (OSError, ValueError):
+        return {}
+
+
 def replay_peak(log: str) -> dict:
-    """Replays `log` (the output log, written as usual, goes to /dev/null)."""
+    """Replays `log` (the output log, written as usual, goes to /dev/null), reading its memory from
+    /proc while it runs. (getrusage of the child would count the forking Python's pages too.)"""
     proc = subprocess.Popen([binary("roadprofile-estimator"), "--replay", log, "--output", os.devnull],
                             stderr=subprocess.PIPE, text=True, env=lcm_env())
+    last: dict = {}
+    while proc.poll() is None:
+        now = _status_kb(proc.pid)
+        if now:
+            last = now
+        time.sleep(0.05)
     stderr = proc.stderr.read()
-    _, status, usage = os.wait4(proc.pid, 0)
-    proc.returncode = os.waitstatus_to_exitcode(status)
     if proc.returncode != 0:
         raise RuntimeError(f"replay of {log} failed ({proc.returncode}): {stderr.strip()}")
     m = re.search(r"replayed (\d+) events in ([\d.]+) s \((\d+) events/s\)", stderr)
-    return dict(peak_resident_kb=int(usage.ru_maxrss), events=int(m.group(1)), seconds=float(m.group(2)),
-                events_per_s=int(m.group(3)))
+    return dict(peak_resident_kb=last.get("VmHWM", 0), resident_at_end_kb=last.get("VmRSS", 0), events=int(m.group(1)),
+                seconds=float(m.group(2)), events_per_s=int(m.group(3)))
 
 
 def main(argv=None) -> dict:
@@ -58,12 +73,14 @@ def main(argv=None) -> dict:
             res[name] = dict(replay_peak(log), log_bytes=size)
             os.unlink(log)
             r = res[name]
-            print(f"  {name} of data ({size / 1e9:.2f} GB log, {r['events']} events): peak resident "
-                  f"{r['peak_resident_kb']} kB, {r['events_per_s']:,} events/s", file=sys.stderr)
+            print(f"  {name} of data ({size / 1e9:.2f} GB log, {r['events']} events): resident at the end "
+                  f"{r['resident_at_end_kb']} kB, peak {r['peak_resident_kb']} kB, {r['events_per_s']:,} events/s",
+                  file=sys.stderr)
     short, long_ = res["10 min"], res[f"{a.hours:g} h"]
     res["summary"] = (f"`roadprofile-estimator --replay` of {a.hours:g} h of data ({long_['log_bytes'] / 1e9:.1f} GB log, "
-                      f"{long_['events']:,} events): peak resident **{long_['peak_resident_kb']} kB**, against "
-                      f"{short['peak_resident_kb']} kB for 10 minutes of the same data; {long_['events_per_s']:,} "
+                      f"{long_['events']:,} events): resident **{long_['resident_at_end_kb']} kB** at the end, peak "
+                      f"{long_['peak_resident_kb']} kB; for 10 minutes of the same data {short['resident_at_end_kb']} kB "
+                      f"at the end, peak {short['peak_resident_kb']} kB; {long_['events_per_s']:,} "
                       f"events/s (10 minutes: {short['events_per_s']:,})")
     print(res["summary"])
     return res
