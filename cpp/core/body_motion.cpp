@@ -76,14 +76,14 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   SuspensionModel::Input u_brake = SuspensionModel::Input::Zero();
   u_brake(4) = brake_model_.moment_per_accel() * in.long_accel_mps2;
   brake_model_.step(u_brake, in.dt_s);
+  braking_gain_.step(in.pitch_rate_radps, model_.pitch_rate_radps(), brake_model_.pitch_rate_radps(), in.dt_s);
+  const double ref = model_pitch_rad();
   if (!started_) {
-    projection_pitch_.reset(model_pitch_rad());
-    if (offsets_known_) profile_pitch_.restart_state(model_pitch_rad()); else profile_pitch_.reset(model_pitch_rad());
+    projection_pitch_.reset(ref);
+    if (offsets_known_) profile_pitch_.restart_state(ref); else profile_pitch_.reset(ref);
     q_prev_ = in.pitch_rate_radps;
     started_ = true;
   }
-  braking_gain_.step(in.pitch_rate_radps, model_.pitch_rate_radps(), brake_model_.pitch_rate_radps(), in.dt_s);
-  const double ref = model_pitch_rad();
   const double w = 1.0 / p_.pitch_reference_time_constant_s;
   const double warm_pitch = std::exp(-elapsed_s_ / kWarmupPitchTimeConstantS);
   const double w_now = w + (kWarmupPitchRateRadps - w) * warm_pitch;
@@ -100,7 +100,7 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
     heave_.set_corner_radps(wc);
   const double c = std::cos(theta), s = std::sin(theta);
   const double a_z = c * in.accel_z_mps2 - s * in.accel_x_mps2 - kGravityMps2;
-  const double model_accel = model_.heave_accel_mps2() + braking_gain_.gain() * brake_model_.heave_accel_mps2();
+  const double model_accel = with_braking(model_.heave_accel_mps2(), brake_model_.heave_accel_mps2());
   const double z = model_heave_m() + heave_.step(a_z - model_accel, in.dt_s);
   return {z, pitch, theta};
 }

@@ -70,12 +70,17 @@ class ComplementaryBodyMotion {
   // slow transient of tens of centimetres).
   void restart_after_gap();
   double gyro_bias_radps() const { return projection_pitch_.bias_radps(); }
-  double model_heave_m() const { return model_.heave_m() + braking_gain_.gain() * brake_model_.heave_m(); }
-  double model_pitch_rad() const { return model_.pitch_rad() + braking_gain_.gain() * brake_model_.pitch_rad(); }
+  double model_heave_m() const { return with_braking(model_.heave_m(), brake_model_.heave_m()); }
+  double model_pitch_rad() const { return with_braking(model_.pitch_rad(), brake_model_.pitch_rad()); }
   double braking_gain() const { return braking_gain_.gain(); }
   double heave_corner_hz() const { return heave_.corner_radps() / (2 * M_PI); }
 
  private:
+  // The model's response: to the road, plus the braking gain times its response to braking.
+  double with_braking(double road_part, double unit_brake_part) const {
+    return road_part + braking_gain_.gain() * unit_brake_part;
+  }
+
   EstimatorParams p_;
   SuspensionModel model_;        // driven by the road under the wheels
   SuspensionModel brake_model_;  // driven by the braking moment at gain 1 (braking_gain.hpp)
