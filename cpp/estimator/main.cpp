@@ -13,6 +13,7 @@
 #include <string>
 
 #include "config/config_loader.hpp"
+#include "estimator/channel_socket_filter.hpp"
 #include "estimator/offline_travel.hpp"
 #include "estimator/estimator_node.hpp"
 
@@ -40,6 +41,9 @@ options:
   --cpu N              live: run on CPU core N only (with LCM's receive thread), so that each
                        message's hand-over between the two threads stays on one core (about a
                        third less CPU time than letting them wake each other across cores)
+  --no-socket-filter   live: let every packet on the bus wake the process, as LCM alone does
+                       (default: a kernel filter on LCM's receive socket passes only the input
+                       channels; our own outputs and other traffic are dropped before queueing)
   --replay IN.lcmlog   replay this log instead of running live
   --output OUT.lcmlog  where replay writes (required with --replay; never the input)
   --offline            with --replay: post-processing that may use future samples. Reads the log
@@ -153,7 +157,7 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
   return 0;
 }
 
-int live(const SystemConfig& config, const std::string& url, int queue, int cpu, bool quiet) {
+int live(const SystemConfig& config, const std::string& url, int queue, int cpu, bool socket_filter, bool quiet) {
   if (cpu >= 0) {
     // Before LCM starts its receive thread, which inherits the affinity.
     cpu_set_t set;
@@ -186,6 +190,17 @@ int live(const SystemConfig& config, const std::string& url, int queue, int cpu,
     // utime and are counted as dropped in ESTIMATOR_STATUS.
     sub->setQueueCapacity(queue);
   }
+  if (socket_filter) {
+    // LCM opened its receive socket when we subscribed.
+    int filtered = 0;
+    for (int fd : multicast_receive_sockets()) filtered += attach_lcm_channel_filter(fd, node.input_channels());
+    if (filtered == 0)
+      std::fprintf(stderr, "roadprofile-estimator: no kernel channel filter on the receive socket (%s); "
+                   "every packet on the bus wakes the process\n", url.rfind("udpm://", 0) == 0 ? std::strerror(errno) : "not udpm");
+    else if (!quiet)
+      std::fprintf(stderr, "roadprofile-estimator: kernel filter on the receive socket: only the %zu input channels pass\n",
+                   node.input_channels().size());
+  }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   if (!quiet) std::fprintf(stderr, "roadprofile-estimator: live on %s, mode %s\n", url.c_str(), to_string(config.estimator.mode).c_str());
@@ -203,7 +218,7 @@ int live(const SystemConfig& config, const std::string& url, int queue, int cpu,
 int main(int argc, char** argv) {
   std::string config_path, mode, url, replay_in, replay_out;
   int queue = 2000, cpu = -1;
-  bool quiet = false, offline = false;
+  bool quiet = false, offline = false, socket_filter = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&](const char* name) -> std::string {
@@ -228,6 +243,7 @@ int main(int argc, char** argv) {
     else if (a == "--output") replay_out = value("--output");
     else if (a == "--quiet") quiet = true;
     else if (a == "--offline") offline = true;
+    else if (a == "--no-socket-filter") socket_filter = false;
     else { std::cerr << "roadprofile-estimator: unknown option " << a << "\n" << kUsage; return 2; }
   }
   SystemConfig config;
@@ -247,5 +263,5 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (!replay_in.empty()) return replay(config, replay_in, replay_out, offline, quiet);
-  return live(config, url.empty() ? config.estimator.lcm_url : url, queue, cpu, quiet);
+  return live(config, url.empty() ? config.estimator.lcm_url : url, queue, cpu, socket_filter, quiet);
 }

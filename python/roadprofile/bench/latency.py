@@ -2,10 +2,13 @@
 (the paper's rates: two lasers, IMU and corners at 200 Hz, GPS at 5 Hz; not the simulator's
 truth) are published at real time; for every laser message the time from its publication to the
 arrival of its ROAD_PROFILE is measured (median, p99, max), and the estimator's CPU time over the
-run is read from /proc. Twice: as started by default, and pinned to one core (--cpu, the
-deployment the README recommends).
+run is read from /proc, with the context switches of its threads. Three configurations: as started by
+default, pinned to one core (--cpu, the deployment the README recommends), and without the
+kernel channel filter (--no-socket-filter, LCM alone). Each is run --repeats times, interleaved,
+because on a shared machine one run's CPU figure varies by 10-20 %: the CPU is the median of the
+runs, the latencies are pooled.
 
-    python -m roadprofile.bench.latency [--seconds 30]
+    python -m roadprofile.bench.latency [--seconds 30] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -30,28 +33,57 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def context_switches(pid: int) -> int:
+    """Voluntary context switches of all the process's threads (each is a wake-up)."""
+    total = 0
+    for task in os.listdir(f"/proc/{pid}/task"):
+        with open(f"/proc/{pid}/task/{task}/status") as f:
+            for line in f:
+                if line.startswith("voluntary_ctxt_switches:"):
+                    total += int(line.split()[1])
+    return total
+
+
 SENSOR_CHANNELS = ("LASER_1", "LASER_2", "IMU", "CORNER_ACCEL", "VEHICLE_SPEED")
 
 
 def main(argv=None) -> dict:
     import lcm
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--seconds", type=float, default=30.0)
+    p.add_argument("--seconds", type=float, default=30.0, help="length of each run (default 30)")
+    p.add_argument("--repeats", type=int, default=3, help="runs per configuration (default 3)")
     a = p.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         log = os.path.join(tmp, "drive.lcmlog")
         subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", log, "--road", "iso-C",
                         "--road-length-m", "1000", "--speed-kph", "50", "--duration-s", str(a.seconds)], check=True)
         events = [(e.timestamp, e.channel, e.data) for e in lcm.EventLog(log, "r") if e.channel in SENSOR_CHANNELS]
-    res = measure(events, [])
-    pinned = measure(events, ["--cpu", str(os.cpu_count() - 1)])
-    res["pinned"] = pinned
-    for name, r in (("default", res), (f"pinned to one core (--cpu {os.cpu_count() - 1})", pinned)):
-        print(f"live latency, laser message to its ROAD_PROFILE on loopback, {name} ({r['samples']} samples, "
+    configs = {"default": [], "pinned": ["--cpu", str(os.cpu_count() - 1)], "no_filter": ["--no-socket-filter"]}
+    runs: dict = {k: [] for k in configs}
+    for i in range(a.repeats):
+        for k, args in configs.items():
+            runs[k].append(measure(events, args))
+            print(f"  live run {i + 1}/{a.repeats} {k}: CPU {runs[k][-1]['cpu_percent_of_one_core']:.2f} %", file=sys.stderr)
+    out = {k: combine(v) for k, v in runs.items()}
+    res = dict(out["default"], pinned=out["pinned"], no_filter=out["no_filter"])
+    names = {"default": "default", "pinned": f"pinned to one core (--cpu {os.cpu_count() - 1})",
+             "no_filter": "without the kernel channel filter (--no-socket-filter)"}
+    for k, r in out.items():
+        print(f"live latency, laser message to its ROAD_PROFILE on loopback, {names[k]} ({r['samples']} samples, "
               f"{r['lost']} lost): median {r['median_us']:.0f} us, p99 {r['p99_us']:.0f} us, max {r['max_us']:.0f} us "
-              f"(target p99 < 1000 us); estimator CPU {r['cpu_percent_of_one_core']:.2f} % of one core (target < 2 %). "
-              "The measuring process shares the cores.")
+              f"(target p99 < 1000 us); estimator CPU {r['cpu_percent_of_one_core']:.2f} % of one core, median of "
+              f"{r['runs']} runs ({r['cpu_min']:.2f}-{r['cpu_max']:.2f}; target < 2 %); "
+              f"{r['wakeups_per_s']:.0f} thread wake-ups/s. The measuring process shares the cores.")
     return res
+
+
+def combine(runs: list) -> dict:
+    lat = np.concatenate([r.pop("latencies_us") for r in runs])
+    cpu = [r["cpu_percent_of_one_core"] for r in runs]
+    return dict(runs=len(runs), samples=int(lat.size), lost=int(sum(r["lost"] for r in runs)),
+                median_us=float(np.median(lat)), p99_us=float(np.percentile(lat, 99)), max_us=float(lat.max()),
+                cpu_percent_of_one_core=float(np.median(cpu)), cpu_min=float(min(cpu)), cpu_max=float(max(cpu)),
+                wakeups_per_s=float(np.median([r["wakeups_per_s"] for r in runs])))
 
 
 def measure(events, extra_args) -> dict:
@@ -79,7 +111,7 @@ def measure(events, extra_args) -> dict:
             r, _, _ = select.select([rx.fileno()], [], [], min(left, 0.01))
             if r:
                 rx.handle()
-    cpu0, wall0 = cpu_seconds(est.pid), time.perf_counter()
+    cpu0, ctx0, wall0 = cpu_seconds(est.pid), context_switches(est.pid), time.perf_counter()
     t_start, first = time.perf_counter(), events[0][0]
     for ts, ch, data in events:
         wait_until(t_start + (ts - first) / 1e6)
@@ -88,13 +120,13 @@ def measure(events, extra_args) -> dict:
             sent[(m.sensor_id, m.utime)] = time.perf_counter()
         tx.publish(ch, data)
     wait_until(time.perf_counter() + 0.3)
-    cpu1, wall1 = cpu_seconds(est.pid), time.perf_counter()
+    cpu1, ctx1, wall1 = cpu_seconds(est.pid), context_switches(est.pid), time.perf_counter()
     os.killpg(est.pid, signal.SIGINT)
     est.wait(10)
     lat = np.array([got[k] - sent[k] for k in sent if k in got]) * 1e6
-    res = dict(samples=int(lat.size), lost=len(sent) - int(lat.size), median_us=float(np.median(lat)),
-               p99_us=float(np.percentile(lat, 99)), max_us=float(lat.max()),
-               cpu_percent_of_one_core=100.0 * (cpu1 - cpu0) / (wall1 - wall0))
+    res = dict(latencies_us=lat, lost=len(sent) - int(lat.size),
+               cpu_percent_of_one_core=100.0 * (cpu1 - cpu0) / (wall1 - wall0),
+               wakeups_per_s=(ctx1 - ctx0) / (wall1 - wall0))
     return res
 
 
