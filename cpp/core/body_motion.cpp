@@ -19,7 +19,7 @@ BodyMotion PaperBodyMotion::step(const InertialInput& in) {
   const double z = pos_.step(v_prev_, v, in.dt_s);
   const double phi = pitch_.step(q_prev_, in.pitch_rate_radps, in.dt_s);
   a_prev_ = a; v_prev_ = v; q_prev_ = in.pitch_rate_radps;
-  return {z, phi, phi};
+  return {z, phi, phi, phi};
 }
 
 ComplementaryBodyMotion::ComplementaryBodyMotion(const EstimatorParams& p, const VehicleParams& v,
@@ -78,8 +78,10 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   brake_model_.step(u_brake, in.dt_s);
   braking_gain_.step(in.pitch_rate_radps, model_.pitch_rate_radps(), brake_model_.pitch_rate_radps(), in.dt_s);
   const double ref = model_pitch_rad();
+  const double brake_ref = with_braking(0.0, brake_model_.pitch_rad());
   if (!started_) {
     projection_pitch_.reset(ref);
+    speed_pitch_.reset(brake_ref);
     if (offsets_known_) profile_pitch_.restart_state(ref); else profile_pitch_.reset(ref);
     q_prev_ = in.pitch_rate_radps;
     started_ = true;
@@ -91,6 +93,7 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   const double w_bias = offsets_known_ ? w : w_now;
   const double q = in.pitch_rate_radps;
   const double theta = projection_pitch_.step(q_prev_, q, ref, w_now, w_bias, in.dt_s);
+  const double theta_speed = speed_pitch_.step(q_prev_, q, brake_ref, w_now, w_bias, in.dt_s);
   const double pitch = profile_pitch_.step(q_prev_, q, ref, w_now, w_bias, in.dt_s);
   q_prev_ = q;
 
@@ -102,7 +105,7 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   const double a_z = c * in.accel_z_mps2 - s * in.accel_x_mps2 - kGravityMps2;
   const double model_accel = with_braking(model_.heave_accel_mps2(), brake_model_.heave_accel_mps2());
   const double z = model_heave_m() + heave_.step(a_z - model_accel, in.dt_s);
-  return {z, pitch, theta};
+  return {z, pitch, theta, theta_speed};
 }
 
 }  // namespace roadprofile

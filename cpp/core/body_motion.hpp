@@ -28,8 +28,10 @@ struct BodyMotion {
   double heave_m = 0.0;
   double pitch_rad = 0.0;          // for the profile (lever arm, beam angle)
   double low_freq_pitch_rad = 0.0;  // the estimate that is right at low frequencies: for
-                                    // projecting gravity out of the accelerometers and for
-                                    // calibrating the beam angle (a constant)
+                                    // projecting gravity out of the vertical accelerometer and
+                                    // for calibrating the beam angle (a constant)
+  double speed_pitch_rad = 0.0;     // the pitch that projects gravity out of the x accelerometer
+                                    // for the speed filter (see ComplementaryBodyMotion)
 };
 
 constexpr double kGravityMps2 = 9.80665;
@@ -53,7 +55,13 @@ class PaperBodyMotion {
 // Pitch: complementary filters (pitch_filters.hpp) with high frequencies from the gyro and low
 // frequencies from the model (which holds a steady pitch under steady braking): a third-order one
 // for the profile (the model's error at the pitch mode hardly leaks in) and a PI one, right at low
-// frequencies, to project gravity and braking out of the accelerometers.
+// frequencies, to project gravity and braking out of the vertical accelerometer. A second PI one
+// projects gravity out of the x accelerometer for the speed filter, with only the braking part of
+// the model as its reference. Why: the speed filter integrates g times the pitch error over its
+// ~5 s memory, so only the pitch's slow error matters there, and at low frequencies the road
+// model's pitch holds nothing but errors (its road has its level removed, so a true slow pitch
+// of the road cannot be in it), e.g. 1-2 mrad for seconds after a bump, or while the gyro bias
+// is being learnt: 0.015 m/s^2 into the speed, 5 cm over 10 m at 10 km/h.
 // Heave: z = z_m + HPDI(a_z - a_m): the model's heave plus the double-integrated, third-order
 // high-passed part of the measured vertical acceleration a_z = cos(theta) f_z - sin(theta) f_x - g
 // that the model did not predict (a_m: the model's heave acceleration). The high-pass corner is
@@ -90,6 +98,7 @@ class ComplementaryBodyMotion {
   HighPassDoubleIntegrator heave_;
   ThirdOrderPitchFilter profile_pitch_;
   PiPitchFilter projection_pitch_;
+  PiPitchFilter speed_pitch_;
   double q_prev_ = 0.0;
   double elapsed_s_ = 0.0;
   bool started_ = false;

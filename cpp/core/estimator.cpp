@@ -149,9 +149,9 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
     }
   }
   last_inertial_utime_ = imu.utime;
-  // Longitudinal acceleration: the x specific force plus gravity's (and heave's) share through
-  // pitch, f_x = a_x cos(theta) - (g + a_z) sin(theta).
-  const double accel_x_meas = (imu.accel_mps2[0] + imu.accel_mps2[2] * std::sin(pitch_estimate_)) / std::cos(pitch_estimate_);
+  // Longitudinal acceleration from the specific forces in body axes, f_x = a_x cos(theta) -
+  // (g + a_z) sin(theta) and f_z = a_x sin(theta) + (g + a_z) cos(theta): a_x = f_x cos + f_z sin.
+  const double accel_x_meas = imu.accel_mps2[0] * std::cos(pitch_estimate_) + imu.accel_mps2[2] * std::sin(pitch_estimate_);
   speed_.propagate(imu.utime, accel_x_meas);
   if (recorder_) recorder_->add_accel(imu.utime, accel_x_meas);
   const double speed_mps = speed_.speed_mps(), distance_m = speed_.distance_m();
@@ -189,14 +189,15 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
   }
 
   BodyMotion m = paper_ ? paper_motion_.step(in) : complementary_.step(in);
-  if (!std::isfinite(m.heave_m) || !std::isfinite(m.pitch_rad) || !std::isfinite(m.low_freq_pitch_rad)) {
+  if (!std::isfinite(m.heave_m) || !std::isfinite(m.pitch_rad) || !std::isfinite(m.low_freq_pitch_rad) ||
+      !std::isfinite(m.speed_pitch_rad)) {
     // Cannot happen with finite inputs; if it ever does, restart rather than publish NaN.
     paper_motion_ = PaperBodyMotion(config_.estimator);
     complementary_ = ComplementaryBodyMotion(config_.estimator, config_.vehicle, dt);
     settle_until_utime_ = imu.utime + static_cast<int64_t>(kSettleAfterGapS * 1e6);
-    m = {0.0, 0.0, 0.0};
+    m = {0.0, 0.0, 0.0, 0.0};
   }
-  pitch_estimate_ = m.low_freq_pitch_rad;
+  pitch_estimate_ = m.speed_pitch_rad;
 
   BodyState b;
   b.utime = imu.utime;

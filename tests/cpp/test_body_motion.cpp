@@ -1,0 +1,65 @@
+// The complementary body-motion block: which reference each of its pitch estimates takes.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/body_motion.hpp"
+
+using namespace roadprofile;
+
+namespace {
+constexpr double kDt = 0.005;
+
+InertialInput level_body(double speed_mps) {
+  InertialInput in;
+  in.dt_s = kDt;
+  in.accel_z_mps2 = in.accel_z_imu_mps2 = kGravityMps2;
+  in.speed_mps = speed_mps;
+  in.road_front_known = in.road_rear_known = true;
+  return in;
+}
+}  // namespace
+
+TEST(ComplementaryBodyMotion, TheSpeedPitchIgnoresTheRoadModelsPitchButTheOthersTakeIt) {
+  // GIVEN: a body the gyro sees level, and a 50 mm x 0.35 m bump in the road under the wheels
+  // at 10 km/h (front, then rear one wheelbase later): the road model pitches.
+  const EstimatorParams p;
+  const VehicleParams v;
+  ComplementaryBodyMotion body(p, v, kDt);
+  const double speed = 10 / 3.6;
+  double max_low = 0.0, max_speed = 0.0;
+  for (int k = 0; k < static_cast<int>(20.0 / kDt); ++k) {
+    const double x = k * kDt * speed;
+    auto bump = [](double xb) { return (xb > 15.0 && xb < 15.35) ? 0.025 * (1 - std::cos(2 * M_PI * (xb - 15.0) / 0.35)) : 0.0; };
+    InertialInput in = level_body(speed);
+    in.road_front_m = bump(x);
+    in.road_rear_m = bump(x - v.wheelbase_m);
+    const BodyMotion m = body.step(in);
+    max_low = std::max(max_low, std::abs(m.low_freq_pitch_rad));
+    max_speed = std::max(max_speed, std::abs(m.speed_pitch_rad));
+  }
+  // THEN: the gravity projection of the vertical accelerometer follows the model a little (its
+  // low-pass), the speed's projection not at all.
+  EXPECT_GT(max_low, 1e-5);
+  EXPECT_LT(max_speed, 1e-12);
+}
+
+TEST(ComplementaryBodyMotion, EveryPitchTakesTheSteadyPitchOfBraking) {
+  // GIVEN: 3 m/s^2 of steady braking for 30 s, and a gyro that saw the body settle long ago
+  // (zero rate): each estimate must end at the model's static braking pitch.
+  const EstimatorParams p;
+  const VehicleParams v;
+  ComplementaryBodyMotion body(p, v, kDt);
+  BodyMotion m;
+  for (int k = 0; k < static_cast<int>(30.0 / kDt); ++k) {
+    InertialInput in = level_body(10.0);
+    in.long_accel_mps2 = -3.0;
+    m = body.step(in);
+  }
+  const double stat = body.model_pitch_rad();
+  ASSERT_GT(std::abs(stat), 1e-3) << "3 m/s^2 pitches the Table 1 car by milliradians";
+  EXPECT_NEAR(m.speed_pitch_rad, stat, 0.02 * std::abs(stat));
+  EXPECT_NEAR(m.low_freq_pitch_rad, stat, 0.02 * std::abs(stat));
+  EXPECT_NEAR(m.pitch_rad, stat, 0.02 * std::abs(stat));
+}
