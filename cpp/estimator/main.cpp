@@ -11,6 +11,7 @@
 #include <cstring>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "config/config_loader.hpp"
 #include "estimator/channel_socket_filter.hpp"
@@ -190,13 +191,19 @@ int live(const SystemConfig& config, const std::string& url, int queue, int cpu,
     // utime and are counted as dropped in ESTIMATOR_STATUS.
     sub->setQueueCapacity(queue);
   }
-  if (socket_filter) {
-    // LCM opened its receive socket when we subscribed.
+  if (socket_filter && url.find("udpm://") != std::string::npos) {
+    // LCM opened its receive socket when we subscribed. Without the filter nothing is lost, only
+    // CPU: say so and go on.
+    const std::vector<int> fds = multicast_receive_sockets();
     int filtered = 0;
-    for (int fd : multicast_receive_sockets()) filtered += attach_lcm_channel_filter(fd, node.input_channels());
+    std::string why = fds.empty() ? "found no multicast receive socket" : "";
+    for (int fd : fds) {
+      if (attach_lcm_channel_filter(fd, node.input_channels())) ++filtered;
+      else why = std::strerror(errno);
+    }
     if (filtered == 0)
       std::fprintf(stderr, "roadprofile-estimator: no kernel channel filter on the receive socket (%s); "
-                   "every packet on the bus wakes the process\n", url.rfind("udpm://", 0) == 0 ? std::strerror(errno) : "not udpm");
+                   "every packet on the bus wakes the process\n", why.c_str());
     else if (!quiet)
       std::fprintf(stderr, "roadprofile-estimator: kernel filter on the receive socket: only the %zu input channels pass\n",
                    node.input_channels().size());
