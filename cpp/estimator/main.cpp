@@ -39,9 +39,12 @@ options:
   --mode MODE          override estimator.mode: complementary (default) or paper
   --lcm-url URL        LCM URL (default: estimator.lcm_url, udpm on loopback with ttl=0)
   --queue N            receive queue capacity per channel (default 2000 messages = 10 s at 200 Hz)
-  --cpu N              live: run on CPU core N only (with LCM's receive thread), so that each
+  --cpu N|any          live: run on CPU core N only (with LCM's receive thread), so that each
                        message's hand-over between the two threads stays on one core (about a
-                       third less CPU time than letting them wake each other across cores)
+                       quarter less CPU time than letting them wake each other across cores).
+                       Default: LCM's receive thread stays on the core the process starts on and
+                       the main thread may run anywhere (the scheduler mostly wakes it next to
+                       the receive thread); any: no pinning at all
   --no-socket-filter   live: let every packet on the bus wake the process, as LCM alone does
                        (default: a kernel filter on LCM's receive socket passes only the input
                        channels; our own outputs and other traffic are dropped before queueing)
@@ -158,7 +161,20 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
   return 0;
 }
 
+constexpr int kReceiveThreadOnStartCore = -1, kNoPinning = -2;
+
 int live(const SystemConfig& config, const std::string& url, int queue, int cpu, bool socket_filter, bool quiet) {
+  cpu_set_t all;
+  const bool restore = cpu == kReceiveThreadOnStartCore && sched_getaffinity(0, sizeof(all), &all) == 0 &&
+                       sched_getcpu() >= 0;
+  if (restore) {
+    // LCM creates its receive thread at the first subscription, with this thread's affinity:
+    // one core for it, then all of them again for this thread.
+    cpu_set_t here;
+    CPU_ZERO(&here);
+    CPU_SET(sched_getcpu(), &here);
+    sched_setaffinity(0, sizeof(here), &here);
+  }
   if (cpu >= 0) {
     // Before LCM starts its receive thread, which inherits the affinity.
     cpu_set_t set;
@@ -191,6 +207,7 @@ int live(const SystemConfig& config, const std::string& url, int queue, int cpu,
     // utime and are counted as dropped in ESTIMATOR_STATUS.
     sub->setQueueCapacity(queue);
   }
+  if (restore) sched_setaffinity(0, sizeof(all), &all);
   if (socket_filter && url.find("udpm://") != std::string::npos) {
     // LCM opened its receive socket when we subscribed. Without the filter nothing is lost, only
     // CPU: say so and go on.
@@ -224,7 +241,7 @@ int live(const SystemConfig& config, const std::string& url, int queue, int cpu,
 
 int main(int argc, char** argv) {
   std::string config_path, mode, url, replay_in, replay_out;
-  int queue = 2000, cpu = -1;
+  int queue = 2000, cpu = kReceiveThreadOnStartCore;
   bool quiet = false, offline = false, socket_filter = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -240,9 +257,9 @@ int main(int argc, char** argv) {
     else if (a == "--cpu") {
       const std::string v = value("--cpu");
       char* end = nullptr;
-      cpu = static_cast<int>(std::strtol(v.c_str(), &end, 10));
-      if (v.empty() || *end || cpu < 0 || cpu >= CPU_SETSIZE) {
-        std::cerr << "roadprofile-estimator: --cpu needs a core number (0 to nproc - 1), got '" << v << "'\n";
+      cpu = v == "any" ? kNoPinning : static_cast<int>(std::strtol(v.c_str(), &end, 10));
+      if (cpu != kNoPinning && (v.empty() || *end || cpu < 0 || cpu >= CPU_SETSIZE)) {
+        std::cerr << "roadprofile-estimator: --cpu needs a core number (0 to nproc - 1) or any, got '" << v << "'\n";
         return 2;
       }
     }
