@@ -100,6 +100,11 @@ def main(argv=None):
           "## Estimator accuracy\n", accuracy.format_table(table, seeds)]
     (out / "results.md").write_text("\n".join(md) + "\n")
     print(f"\nwrote {out / 'results.md'} and {out / 'results.json'}")
+    if a.quick:
+        print("README not updated (a --quick run); python -m roadprofile.bench.readme would copy these figures")
+    else:
+        from roadprofile.bench import readme
+        readme.main([])
 
 
 if __name__ == "__main__":

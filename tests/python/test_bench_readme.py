@@ -1,0 +1,68 @@
+"""The README's benchmark figures are copied from bench/results/results.md, never typed."""
+
+import pytest
+
+from roadprofile.bench.readme import blocks_from_results, main, splice
+
+RESULTS = """# Benchmark results
+
+Made by `./tools/bench` on 2030-01-02T03:04:05+00:00, commit abc1234, Some CPU (2 cores, load 0.10 at start).
+
+## Speed
+
+- plant: **99x real time**
+
+## Calibration
+
+| a | b |
+|---|---|
+
+## Estimator accuracy
+
+| scenario | RMS |
+|---|---|
+| bump | 0.11 |
+"""
+
+README = """# Title
+
+From the bench (<!-- bench:run -->commit old, 1999<!-- /bench:run -->; details).
+Prose that stays.
+
+<!-- bench:accuracy -->
+| scenario | RMS |
+| bump | 9.99 |
+<!-- /bench:accuracy -->
+
+Between.
+
+<!-- bench:speed -->
+- plant: 1x
+<!-- /bench:speed -->
+
+<!-- bench:calibration -->
+old table
+<!-- /bench:calibration -->
+"""
+
+
+def test_every_marked_block_takes_the_results_and_the_prose_stays():
+    out = splice(README, blocks_from_results(RESULTS))
+    assert "(<!-- bench:run -->commit abc1234, 2030-01-02T03:04:05+00:00<!-- /bench:run -->; details)" in out
+    assert "| bump | 0.11 |" in out and "9.99" not in out
+    assert "- plant: **99x real time**" in out and "1x\n" not in out
+    assert "| a | b |" in out and "old table" not in out
+    for prose in ("# Title", "Prose that stays.", "Between."):
+        assert prose in out
+    assert splice(out, blocks_from_results(RESULTS)) == out  # idempotent
+
+
+def test_a_missing_marker_is_named():
+    with pytest.raises(ValueError, match="bench:speed"):
+        splice(README.replace("<!-- bench:speed -->", ""), blocks_from_results(RESULTS))
+
+
+def test_the_repos_readme_shows_the_committed_benchmark_figures():
+    # A benchmark run whose figures were not copied into the README (or figures typed by hand)
+    # fails here: python -m roadprofile.bench.readme copies them.
+    assert main(["--check"]) == 0
