@@ -6,6 +6,7 @@
 #include <sys/socket.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdint>
 #include <cstdlib>
 
@@ -73,7 +74,10 @@ std::vector<sock_filter> lcm_channel_filter_program(std::vector<std::string> cha
 
 bool attach_lcm_channel_filter(int socket_fd, const std::vector<std::string>& channels) {
   std::vector<sock_filter> prog = lcm_channel_filter_program(channels);
-  if (prog.empty()) return false;
+  if (prog.empty()) {
+    errno = E2BIG;  // too many or too long names for one classic BPF program
+    return false;
+  }
   sock_fprog fprog{static_cast<unsigned short>(prog.size()), prog.data()};
   return setsockopt(socket_fd, SOL_SOCKET, SO_ATTACH_FILTER, &fprog, sizeof(fprog)) == 0;
 }

@@ -22,7 +22,8 @@ namespace roadprofile {
 // every packet that is not a short LCM message); drop the other short messages.
 std::vector<sock_filter> lcm_channel_filter_program(std::vector<std::string> channels);
 
-// Attaches the program to a UDP socket. Returns false (errno set) if the kernel refuses it.
+// Attaches the program to a UDP socket. Returns false (errno set) if the kernel refuses it, or
+// (E2BIG) if the names do not fit in one program.
 bool attach_lcm_channel_filter(int socket_fd, const std::vector<std::string>& channels);
 
 // The sockets of this process that are bound to a multicast group (LCM's udpm receive socket).
