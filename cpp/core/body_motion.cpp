@@ -39,6 +39,10 @@ void ComplementaryBodyMotion::restart_after_gap() {
   offsets_known_ = true;
 }
 
+bool ComplementaryBodyMotion::warming_up() const {
+  return !offsets_known_ && elapsed_s_ < kWarmupReportTimeConstants * kWarmupTimeConstantS;
+}
+
 BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   elapsed_s_ += in.dt_s;
   const double warm = std::exp(-elapsed_s_ / kWarmupTimeConstantS);  // 1 at start -> 0

@@ -82,6 +82,9 @@ class ComplementaryBodyMotion {
   double model_pitch_rad() const { return with_braking(model_.pitch_rad(), brake_model_.pitch_rad()); }
   double braking_gain() const { return braking_gain_.gain(); }
   double heave_corner_hz() const { return heave_.corner_radps() / (2 * M_PI); }
+  // The start-up warm-up (not a warm restart after a gap, whose offsets are known) has not yet
+  // decayed: kWarmupReportTimeConstants time constants of the heave's and the pitch bias's.
+  bool warming_up() const;
 
  private:
   // The model's response: to the road, plus the braking gain times its response to braking.
@@ -114,6 +117,9 @@ constexpr double kWarmupTimeConstantS = 0.5;
 constexpr double kWarmupPitchTimeConstantS = 2.0;
 constexpr double kWarmupHeaveCornerHz = 1.0;
 constexpr double kWarmupPitchRateRadps = 2.0;
+// warming_up() holds for this many heave warm-up time constants (the corner within 1 % of its
+// nominal distance from the start value): 2.5 s.
+constexpr double kWarmupReportTimeConstants = 5.0;
 // Corner of the road-level high-pass on the model's road input, relative to the heave corner.
 constexpr double kRoadLevelCornerRatio = 3.0;
 

@@ -306,6 +306,7 @@ int32_t Estimator::fault_flags(int64_t now) const {
   if (now < settle_until_utime_) f |= faults::kInertialGap;
   if (clock_reset_utime_ != INT64_MIN && now - clock_reset_utime_ < 5'000'000) f |= faults::kClockReset;
   if (speed_.stopped() && speed_.initialised()) f |= faults::kStopped;
+  if (!paper_ && complementary_.warming_up()) f |= faults::kWarmingUp;
   return f;
 }
 

@@ -181,6 +181,22 @@ TEST(Estimator, AClockThatJumpsBackForGoodRestartsTheEstimatorWhichRecovers) {
   EXPECT_NEAR(p.height_m, 0.0, 1e-3);
 }
 
+TEST(Estimator, TheStartUpWarmUpIsFlaggedWhileItLastsButLeavesOutputsValid) {
+  FlatDrive d;
+  Estimator e(d.cfg);
+  ProfilePoint p;
+  for (int i = 0; i < 200; ++i) p = d.step(e);  // 1 s
+  EXPECT_TRUE(p.valid);
+  EXPECT_TRUE(e.fault_flags(d.utime()) & faults::kWarmingUp);
+  for (int i = 0; i < 400; ++i) p = d.step(e);  // 3 s: past 5 time constants (2.5 s)
+  EXPECT_FALSE(e.fault_flags(d.utime()) & faults::kWarmingUp);
+  // A warm restart after a gap keeps the offsets: it is flagged as settling, not as warming up.
+  d.k += 200;
+  d.step(e);
+  EXPECT_TRUE(e.fault_flags(d.utime()) & faults::kInertialGap);
+  EXPECT_FALSE(e.fault_flags(d.utime()) & faults::kWarmingUp);
+}
+
 TEST(Estimator, AnInertialGapMarksOutputsInvalidUntilTheFiltersSettle) {
   FlatDrive d;
   Estimator e(d.cfg);
