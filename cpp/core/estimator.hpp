@@ -42,8 +42,7 @@ constexpr int32_t kInertialGap = 1 << 4;     // filters restarted after a gap, s
 constexpr int32_t kClockReset = 1 << 5;      // time went backwards for good: restarted
 constexpr int32_t kStopped = 1 << 6;
 // The body filters' start-up warm-up: their corners are still relaxing to the configured values
-// (body_motion.hpp). Outputs are valid, but not yet at their steady accuracy: on a rough road the
-// heights of the first ~2 s carry several times the steady error.
+// (body_motion.hpp). Outputs are valid, but not yet at their steady accuracy.
 constexpr int32_t kWarmingUp = 1 << 7;
 }  // namespace faults
 
