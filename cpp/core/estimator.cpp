@@ -86,7 +86,7 @@ void Estimator::restart(int64_t utime) {
   settle_until_utime_ = utime + static_cast<int64_t>(kSettleAfterGapS * 1e6);
   newest_utime_ = utime;
   clock_reset_utime_ = utime;
-  pitch_estimate_ = 0.0;
+  speed_pitch_rad_ = 0.0;
   road_front_known_ = road_rear_known_ = false;
   if (recorder_) recorder_->begin_segment();
   ++track_segment_;
@@ -151,7 +151,7 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
   last_inertial_utime_ = imu.utime;
   // Longitudinal acceleration from the specific forces in body axes, f_x = a_x cos(theta) -
   // (g + a_z) sin(theta) and f_z = a_x sin(theta) + (g + a_z) cos(theta): a_x = f_x cos + f_z sin.
-  const double accel_x_meas = imu.accel_mps2[0] * std::cos(pitch_estimate_) + imu.accel_mps2[2] * std::sin(pitch_estimate_);
+  const double accel_x_meas = imu.accel_mps2[0] * std::cos(speed_pitch_rad_) + imu.accel_mps2[2] * std::sin(speed_pitch_rad_);
   speed_.propagate(imu.utime, accel_x_meas);
   if (recorder_) recorder_->add_accel(imu.utime, accel_x_meas);
   const double speed_mps = speed_.speed_mps(), distance_m = speed_.distance_m();
@@ -197,7 +197,7 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
     settle_until_utime_ = imu.utime + static_cast<int64_t>(kSettleAfterGapS * 1e6);
     m = {0.0, 0.0, 0.0, 0.0};
   }
-  pitch_estimate_ = m.speed_pitch_rad;
+  speed_pitch_rad_ = m.speed_pitch_rad;
 
   BodyState b;
   b.utime = imu.utime;

@@ -124,7 +124,7 @@ class Estimator {
   int64_t last_gps_utime_ = INT64_MIN;
   int64_t newest_utime_ = INT64_MIN;
   int64_t clock_reset_utime_ = INT64_MIN;
-  double pitch_estimate_ = 0.0;
+  double speed_pitch_rad_ = 0.0;  // the previous step's pitch for the x accelerometer (speed)
   bool low_freq_pitch_profile_ = false;
   double road_front_m_ = 0.0, road_rear_m_ = 0.0;
   bool road_front_known_ = false, road_rear_known_ = false;
