@@ -1,7 +1,7 @@
 #include "calibrate/calibration_data.hpp"
+#include "estimator/log_file_check.hpp"
 
 #include <lcm/lcm-cpp.hpp>
-#include <sys/stat.h>
 
 #include <cstdio>
 #include <stdexcept>
@@ -13,11 +13,8 @@
 namespace roadprofile::calib {
 
 PassData extract_pass(const SystemConfig& config, const std::string& path, int laser1, int laser2) {
-  struct stat st;
-  if (stat(path.c_str(), &st) != 0) throw std::runtime_error(path + ": cannot open");
-  // LCM's log reader seeks back after each event: on a pipe it silently drops every other one.
-  if (!S_ISREG(st.st_mode)) throw std::runtime_error(path + ": not a regular file (LCM's log reader needs one)");
-  const long size = static_cast<long>(st.st_size);
+  long size = 0;
+  if (const std::string problem = log_file_problem(path, &size); !problem.empty()) throw std::runtime_error(problem);
   lcm::LogFile log(path, "r");
   if (!log.good()) throw std::runtime_error(path + ": not an LCM log");
 

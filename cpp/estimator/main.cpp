@@ -15,6 +15,7 @@
 
 #include "config/config_loader.hpp"
 #include "estimator/channel_socket_filter.hpp"
+#include "estimator/log_file_check.hpp"
 #include "estimator/offline_travel.hpp"
 #include "estimator/estimator_node.hpp"
 
@@ -91,19 +92,11 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
     std::cerr << "roadprofile-estimator: --output must not be the input log (it would be overwritten)\n";
     return 2;
   }
-  struct stat in_stat;
-  if (stat(in_path.c_str(), &in_stat) != 0) {
-    std::cerr << "roadprofile-estimator: cannot open " << in_path << ": " << std::strerror(errno) << "\n";
+  long file_size = 0;
+  if (const std::string problem = log_file_problem(in_path, &file_size); !problem.empty()) {
+    std::cerr << "roadprofile-estimator: " << problem << "\n";
     return 2;
   }
-  if (!S_ISREG(in_stat.st_mode)) {
-    // LCM's log reader seeks back after each event; on a pipe that fails and it loses every
-    // other event without an error.
-    std::cerr << "roadprofile-estimator: " << in_path << " is not a regular file; LCM's log reader needs one "
-                 "(write the log to a file first)\n";
-    return 2;
-  }
-  const long file_size = static_cast<long>(in_stat.st_size);
   lcm::LogFile in(in_path, "r");
   if (!in.good()) { std::cerr << "roadprofile-estimator: cannot read " << in_path << " as an LCM log\n"; return 2; }
   lcm::LogFile out(out_path, "w");
@@ -163,28 +156,25 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
 
 constexpr int kReceiveThreadOnStartCore = -1, kNoPinning = -2;
 
+bool pin_to_core(int core) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(core, &set);
+  return sched_setaffinity(0, sizeof(set), &set) == 0;
+}
+
 int live(const SystemConfig& config, const std::string& url, int queue, int cpu, bool socket_filter, bool quiet) {
+  // LCM creates its receive thread at the first subscription, with this thread's affinity. With
+  // --cpu N both stay on N; by default the receive thread gets the start core and this thread
+  // all its cores back after subscribing.
   cpu_set_t all;
-  const bool restore = cpu == kReceiveThreadOnStartCore && sched_getaffinity(0, sizeof(all), &all) == 0 &&
-                       sched_getcpu() >= 0;
-  if (restore) {
-    // LCM creates its receive thread at the first subscription, with this thread's affinity:
-    // one core for it, then all of them again for this thread.
-    cpu_set_t here;
-    CPU_ZERO(&here);
-    CPU_SET(sched_getcpu(), &here);
-    sched_setaffinity(0, sizeof(here), &here);
-  }
-  if (cpu >= 0) {
-    // Before LCM starts its receive thread, which inherits the affinity.
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    CPU_SET(cpu, &set);
-    if (sched_setaffinity(0, sizeof(set), &set) != 0) {
-      std::cerr << "roadprofile-estimator: cannot run on CPU " << cpu << ": " << std::strerror(errno)
-                << " (see nproc for the cores there are)\n";
-      return 2;
-    }
+  const int start_core = sched_getcpu();
+  const bool restore = cpu == kReceiveThreadOnStartCore && start_core >= 0 &&
+                       sched_getaffinity(0, sizeof(all), &all) == 0 && pin_to_core(start_core);
+  if (cpu >= 0 && !pin_to_core(cpu)) {
+    std::cerr << "roadprofile-estimator: cannot run on CPU " << cpu << ": " << std::strerror(errno)
+              << " (see nproc for the cores there are)\n";
+    return 2;
   }
   lcm::LCM lc(url);
   if (!lc.good()) {

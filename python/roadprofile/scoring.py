@@ -59,11 +59,17 @@ def _rms(a):
     return float(np.sqrt(np.mean(np.square(a)))) if len(a) else float("nan")
 
 
+def match_truth(prof: dict, truth: dict):
+    """(sel, ti): the mask of the valid profile samples that have truth at the same utime, and
+    the index of that truth sample for each of them."""
+    t_index = {u: i for i, u in enumerate(truth["utime"])}
+    sel = np.array([u in t_index for u in prof["utime"]], bool) & prof["valid"]
+    return sel, np.array([t_index[u] for u in prof["utime"][sel]], int)
+
+
 def score_laser(prof: dict, truth: dict, sensor_id: str, bump: tuple[float, float] | None = None,
                 skip_m: float = 5.0) -> LaserScore:
-    t_index = {u: i for i, u in enumerate(truth["utime"])}
-    sel = np.array([u in t_index for u in prof["utime"]]) & prof["valid"]
-    ti = np.array([t_index[u] for u in prof["utime"][sel]], int)
+    sel, ti = match_truth(prof, truth)
     foot = truth["footprint_distance_m"][ti]
     road = truth["road_height_m"][ti]
     err = prof["height_m"][sel] - road

@@ -18,21 +18,20 @@ import numpy as np
 from roadprofile.bench.accuracy import BUMP_AT_M, SCENARIOS
 from roadprofile.lcm_util import binary, lcm_env
 from roadprofile.logio import profile_arrays, read_log, truth_arrays
-from roadprofile.scoring import highpass_distance
+from roadprofile.scoring import highpass_distance, match_truth
 
 
 def error_by_second(out_log: str, sensor_id: str, seconds: int) -> list[float]:
     log = read_log(out_log)
     prof = profile_arrays(log.channel("ROAD_PROFILE"), sensor_id)
     truth = truth_arrays(log.channel("SIM_TRUTH"), sensor_id)
-    t_index = {u: i for i, u in enumerate(truth["utime"])}
-    sel = np.array([u in t_index for u in prof["utime"]]) & prof["valid"]
-    ti = np.array([t_index[u] for u in prof["utime"][sel]], int)
+    sel, ti = match_truth(prof, truth)
     foot = truth["footprint_distance_m"][ti]
     grid, hp = highpass_distance(foot, prof["height_m"][sel] - truth["road_height_m"][ti])
     t_s = np.interp(grid, foot, (prof["utime"][sel] - prof["utime"][sel][0]) * 1e-6)
-    return [float(np.sqrt(np.mean(hp[(t_s >= k) & (t_s < k + 1)] ** 2))) * 1e3 if ((t_s >= k) & (t_s < k + 1)).any()
-            else float("nan") for k in range(seconds)]
+    second = np.floor(t_s).astype(int)
+    return [float(np.sqrt(np.mean(hp[second == k] ** 2))) * 1e3 if (second == k).any() else float("nan")
+            for k in range(seconds)]
 
 
 def main(argv=None):
