@@ -1,5 +1,8 @@
 #include "core/pitch_filters.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace roadprofile {
 
 double PiPitchFilter::step(double q_prev, double q, double ref, double w_state, double w_bias,
@@ -9,6 +12,16 @@ double PiPitchFilter::step(double q_prev, double q, double ref, double w_state, 
   bias_ -= k2 * e * dt;
   // Trapezoidal integration of the rate: no half-sample lag at the body modes.
   pitch_ += (0.5 * (q_prev + q) - bias_ + k1 * e) * dt;
+  return pitch_;
+}
+
+double PiPitchFilter::step_robust(double q_prev, double q, double ref, double w_state, double w_bias,
+                                  double trust, double bias_rate_limit, double dt) {
+  const double e = ref - pitch_;
+  const double weight = std::clamp(2.0 - std::abs(e) / trust, 0.0, 1.0);
+  const double k1 = 2.0 * 0.7 * w_state, k2 = w_bias * w_bias;
+  bias_ -= std::clamp(k2 * e * weight, -bias_rate_limit, bias_rate_limit) * dt;
+  pitch_ += (0.5 * (q_prev + q) - bias_ + k1 * e * weight) * dt;
   return pitch_;
 }
 

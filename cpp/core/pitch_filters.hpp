@@ -23,6 +23,12 @@ class PiPitchFilter {
   // bias is known but the state is not).
   double step(double q_prev_radps, double q_radps, double ref_rad, double w_state_radps,
               double w_bias_radps, double dt_s);
+  // The same, but robust to a reference that is wrong by more than trust_rad: the reference's
+  // weight falls from 1 at trust_rad to 0 at twice that, and the bias moves at most
+  // bias_rate_limit_radps2. Why: the flat-road reference is right to a few mrad, and a larger
+  // disagreement with the gyro is a grade (the reference cannot know it), not a gyro error.
+  double step_robust(double q_prev_radps, double q_radps, double ref_rad, double w_state_radps,
+                     double w_bias_radps, double trust_rad, double bias_rate_limit_radps2, double dt_s);
   double pitch_rad() const { return pitch_; }
   double bias_radps() const { return bias_; }
 

@@ -63,3 +63,31 @@ TEST(ComplementaryBodyMotion, EveryPitchTakesTheSteadyPitchOfBraking) {
   EXPECT_NEAR(m.low_freq_pitch_rad, stat, 0.02 * std::abs(stat));
   EXPECT_NEAR(m.pitch_rad, stat, 0.02 * std::abs(stat));
 }
+
+TEST(ComplementaryBodyMotion, TheSpeedPitchFollowsTheGyroUpAHillTheReferenceCannotSee) {
+  // GIVEN: 12 s of flat road (the gyro bias is learnt), then a 2 m x 100 m raised-cosine hill at
+  // 30 km/h: the body pitches with the grade (up to 63 mrad), the gyro sees it exactly, and the
+  // braking reference knows nothing of it. Pitch sign: nose down positive (road rising: negative).
+  const EstimatorParams p;
+  const VehicleParams v;
+  ComplementaryBodyMotion body(p, v, kDt);
+  const double speed = 30 / 3.6, start = 100.0, height = 2.0, length = 100.0;
+  auto grade = [&](double x) {
+    return (x > start && x < start + length) ? M_PI * height / length * std::sin(2 * M_PI * (x - start) / length) : 0.0;
+  };
+  double worst = 0.0, peak = 0.0, theta_prev = 0.0;
+  for (int k = 0; k < static_cast<int>(30.0 / kDt); ++k) {
+    const double x = k * kDt * speed;
+    const double theta = -std::atan(grade(x));
+    InertialInput in = level_body(speed);
+    in.pitch_rate_radps = (theta - theta_prev) / kDt;
+    theta_prev = theta;
+    const BodyMotion m = body.step(in);
+    worst = std::max(worst, std::abs(m.speed_pitch_rad - theta));
+    peak = std::max(peak, std::abs(theta));
+  }
+  // THEN: the speed's pitch (which projects gravity out of the x accelerometer: 1 mrad is
+  // 0.01 m/s^2 of false acceleration) stays within 2 mrad of the true pitch over the hill.
+  ASSERT_GT(peak, 0.06);
+  EXPECT_LT(worst, 0.002);
+}

@@ -191,3 +191,35 @@ TEST(PitchFilters, FollowAPitchTheGyroSeesExactlyWhateverTheReferenceLag) {
   EXPECT_NEAR(pi.pitch_rad(), step_rad, 1e-5);
   EXPECT_NEAR(third.pitch_rad(), step_rad, 1e-5);
 }
+
+TEST(PitchFilters, TheRobustPiFilterLeavesAWrongReferenceAndKeepsItsBias) {
+  // GIVEN: a learnt gyro bias of 1 mrad/s, then a grade the reference cannot see: the true pitch
+  // ramps to 60 mrad over 6 s and back (the gyro sees it, plus its bias), the reference stays 0.
+  const double dt = 0.005, wc = 1.0 / 3.0, bias = 0.001;
+  PiPitchFilter plain, robust;
+  plain.reset(0.0);
+  robust.reset(0.0);
+  for (int k = 0; k < 200 * 60; ++k) {  // learn the bias on the flat
+    plain.step(bias, bias, 0.0, wc, wc, dt);
+    robust.step(bias, bias, 0.0, wc, wc, dt);
+  }
+  double q_prev = bias, worst_plain = 0, worst_robust = 0;
+  for (int k = 1; k <= 200 * 30; ++k) {
+    const double t = k * dt;
+    const double rate = t < 6 ? 0.01 : (t < 12 ? -0.01 : 0.0);
+    const double theta = t < 6 ? 0.01 * t : (t < 12 ? 0.06 - 0.01 * (t - 6) : 0.0);
+    const double q = rate + bias;
+    plain.step(q_prev, q, 0.0, wc, wc, dt);
+    robust.step_robust(q_prev, q, 0.0, wc, wc, 0.005, 1e-5, dt);
+    q_prev = q;
+    worst_plain = std::max(worst_plain, std::abs(plain.pitch_rad() - theta));
+    worst_robust = std::max(worst_robust, std::abs(robust.pitch_rad() - theta));
+  }
+  // THEN: the plain filter is pulled to the reference and learns the grade's rate as bias; the
+  // robust one follows the gyro (its error stays below twice the trust band, where the reference
+  // still has some weight) and its bias moved by at most the rate limit times the time.
+  EXPECT_GT(worst_plain, 0.02);
+  EXPECT_LT(worst_robust, 0.01);
+  EXPECT_NEAR(robust.bias_radps(), bias, 1e-5 * 30 + 1e-9);
+  EXPECT_LT(std::abs(robust.pitch_rad()), 1e-3);  // back on the flat, back on the reference
+}

@@ -247,6 +247,13 @@ def test_csv_road_combined_features_and_csv_speed_profile(tmp_path):
     q = np.linspace(0, 60, 2001)
     ref = Bump(20.0).height_m(q) + IsoRandomRoad("C", 500.0, seed=1003, start_m=10.0).height_m(q)
     np.testing.assert_allclose(both.height_m(q), ref, atol=1e-12)
+    # A hill is the bump's raised cosine, long: its crest at the middle, its steepest grade
+    # pi * height / length at a quarter.
+    hill = make_road("hill", plant_args("--hill-at-m", "50", "--hill-height-m", "2", "--hill-length-m", "100"))
+    assert hill.height_m(100.0) == pytest.approx(2.0)
+    assert hill.slope(75.0) == pytest.approx(np.pi * 2.0 / 100.0, rel=1e-9)
+    assert hill.slope(125.0) == pytest.approx(-np.pi * 2.0 / 100.0, rel=1e-9)
+    assert hill.height_m(49.0) == 0.0 and hill.height_m(151.0) == 0.0
     with pytest.raises(ValueError, match="unknown feature"):
         make_road("cobbles", plant_args())
     # A speed CSV: piecewise-linear speed, distance its exact integral.

@@ -40,6 +40,9 @@ SCENARIOS = {
     # loses when the braking load transfer is 10 % off (braking_gain.hpp learns it from the gyro).
     "braking, plant CG 10 % higher": (["--road", "bump", "--speed-kph", "40", "--brake-mps2", "3", "--brake-at-s", "1.5"],
                                       BUMP, {}, {"cg_height_m": 1.1}),
+    # Robustness: a 2 m x 100 m hill (grade up to 6.3 %) from 100 m on. The whole car pitches with
+    # the grade, which neither suspension model sees: gravity along the x accelerometer.
+    "hill 2 m over 100 m, 30 km/h": (["--road", "hill+bump", "--speed-kph", "30"], BUMP, dict(position_drift_10m_cm=4)),
     "ideal bump 30 km/h": (["--road", "bump", "--speed-kph", "30", "--ideal"], BUMP, dict(rms_mm=0.1, after_bump_rms_mm=0.1)),
     "ideal ISO C 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal"], None, dict(rms_mm=0.1)),
 }

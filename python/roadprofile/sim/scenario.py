@@ -25,11 +25,16 @@ class Scenario:
 def add_scenario_arguments(p: argparse.ArgumentParser):
     g = p.add_argument_group("scenario")
     g.add_argument("--road", default="bump", metavar="SPEC",
-                   help="road features joined by '+': flat, bump, iso-A..iso-E (ISO 8608 random road), "
+                   help="road features joined by '+': flat, bump, hill (a long raised cosine: a grade "
+                        "that pitches the whole car), iso-A..iso-E (ISO 8608 random road), "
                         "csv:FILE (distance_m,height_m). Default: bump")
     g.add_argument("--bump-at-m", type=float, default=30.0, help="bump start along the path (default 30 m)")
     g.add_argument("--bump-height-m", type=float, default=0.050, help="bump height H (default 0.050, paper eq. 5)")
     g.add_argument("--bump-length-m", type=float, default=0.350, help="bump length L (default 0.350, paper eq. 5)")
+    g.add_argument("--hill-at-m", type=float, default=100.0, help="hill start along the path (default 100 m)")
+    g.add_argument("--hill-height-m", type=float, default=2.0, help="hill height (default 2 m)")
+    g.add_argument("--hill-length-m", type=float, default=100.0,
+                   help="hill length (default 100 m: the steepest grade is pi * height / length, 6.3 %%)")
     g.add_argument("--road-length-m", type=float, default=500.0, help="length of a random road (default 500 m)")
     g.add_argument("--road-start-m", type=float, default=10.0, help="where a random road starts (default 10 m)")
     g.add_argument("--speed-kph", type=float, default=30.0, help="(start) speed (default 30 km/h)")
@@ -50,13 +55,15 @@ def make_road(spec: str, args) -> Road:
             parts.append(FlatRoad())
         elif token == "bump":
             parts.append(Bump(args.bump_at_m, args.bump_height_m, args.bump_length_m))
+        elif token == "hill":
+            parts.append(Bump(args.hill_at_m, args.hill_height_m, args.hill_length_m))
         elif token.lower().startswith("iso-"):
             parts.append(IsoRandomRoad(token[4:], args.road_length_m, seed=args.seed + 1000,
                                        start_m=args.road_start_m))
         elif token.startswith("csv:"):
             parts.append(CsvRoad(token[4:]))
         else:
-            raise ValueError(f"--road: unknown feature {token!r} (use flat, bump, iso-A..iso-E or csv:FILE)")
+            raise ValueError(f"--road: unknown feature {token!r} (use flat, bump, hill, iso-A..iso-E or csv:FILE)")
     return parts[0] if len(parts) == 1 else RoadSum(parts)
 
 
@@ -81,8 +88,10 @@ def default_duration_s(road: Road, speed: SpeedProfile, args) -> float:
     """Drive until the rear axle is 15 m past the last feature, or 3 s after the car stops."""
     if np.isfinite(road.length_m):
         end_m = road.length_m
-    elif "bump" in args.road:
-        end_m = args.bump_at_m + args.bump_length_m
+    elif "bump" in args.road or "hill" in args.road:
+        ends = [args.bump_at_m + args.bump_length_m] if "bump" in args.road else []
+        ends += [args.hill_at_m + args.hill_length_m] if "hill" in args.road else []
+        end_m = max(ends)
     else:
         end_m = 300.0
     target = end_m + 15.0 + 2.703
