@@ -97,15 +97,18 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   const double w_bias = offsets_known_ ? w : w_now;
   const double q = in.pitch_rate_radps;
   const double theta = projection_pitch_.step(q_prev_, q, ref, w_now, w_bias, in.dt_s);
-  // The speed's pitch trusts its flat-road reference only near the gyro's pitch, once the gyro
-  // bias has been learnt: on a hill the reference is wrong by the grade, and a pull towards it
-  // (or a bias learnt from it) puts g times the grade into the speed (a 6 % hill: 0.6 m/s^2).
+  // The speed's and the profile's pitch trust their flat-road reference only near the gyro's
+  // pitch, once the gyro bias has been learnt: on a hill the reference is wrong by the grade,
+  // and a pull towards it (or a bias learnt from it) puts g times the grade into the speed (a 6 %
+  // hill: 0.6 m/s^2) and the grade times the lever arm into the profile. (The vertical
+  // projection keeps the plain filter: its error enters heave only at second order in pitch.)
   const bool bias_learnt = offsets_known_ || elapsed_s_ > kGradeTrustAfterS;
   const double theta_speed =
-      bias_learnt ? speed_pitch_.step_robust(q_prev_, q, brake_ref, w_now, w_bias, kSpeedPitchTrustRad,
-                                             kGyroBiasRateLimitRadps2, in.dt_s)
+      bias_learnt ? speed_pitch_.step_robust(q_prev_, q, brake_ref, w_now, w_bias, kGradeRobustness, in.dt_s)
                   : speed_pitch_.step(q_prev_, q, brake_ref, w_now, w_bias, in.dt_s);
-  const double pitch = profile_pitch_.step(q_prev_, q, ref, w_now, w_bias, in.dt_s);
+  const double pitch =
+      bias_learnt ? profile_pitch_.step_robust(q_prev_, q, ref, w_now, w_bias, kGradeRobustness, in.dt_s)
+                  : profile_pitch_.step(q_prev_, q, ref, w_now, w_bias, in.dt_s);
   q_prev_ = q;
 
   if (offsets_known_)

@@ -62,8 +62,8 @@ class PaperBodyMotion {
 // model's pitch holds nothing but errors (its road has its level removed, so a true slow pitch
 // of the road cannot be in it), e.g. 1-2 mrad for seconds after a bump, or while the gyro bias
 // is being learnt: 0.015 m/s^2 into the speed, 5 cm over 10 m at 10 km/h. Nor can the braking
-// reference know a grade: once the gyro bias is learnt, the speed's pitch follows the gyro
-// wherever the reference is more than a few mrad off (PiPitchFilter::step_robust).
+// reference know a grade: once the gyro bias is learnt, the speed's pitch (and the profile's)
+// follows the gyro wherever the reference is more than a few mrad off (RobustReference).
 // Heave: z = z_m + HPDI(a_z - a_m): the model's heave plus the double-integrated, third-order
 // high-passed part of the measured vertical acceleration a_z = cos(theta) f_z - sin(theta) f_x - g
 // that the model did not predict (a_m: the model's heave acceleration). The high-pass corner is
@@ -122,14 +122,14 @@ constexpr double kWarmupPitchRateRadps = 2.0;
 // warming_up() holds for this many heave warm-up time constants (the corner within 1 % of its
 // nominal distance from the start value): 2.5 s.
 constexpr double kWarmupReportTimeConstants = 5.0;
-// The speed filter's pitch (see ComplementaryBodyMotion): its braking reference is trusted within
-// kSpeedPitchTrustRad of the gyro's pitch (fading out at twice that), and its gyro bias moves at
-// most kGyroBiasRateLimitRadps2, from kGradeTrustAfterS after the start (5 pitch warm-up time
-// constants: the bias is learnt). Why these values: on a flat road the reference and the gyro
-// agree to 1-2 mrad; a 1 % grade is 10 mrad. A gyro bias drifts about 2e-5 rad/s per root second
-// (YRS3 class), so 1e-5 rad/s^2 leaves it ten times the room it needs and a hill almost none.
-constexpr double kSpeedPitchTrustRad = 0.005;
-constexpr double kGyroBiasRateLimitRadps2 = 1e-5;
+// The speed's and the profile's pitch filters are robust to a grade (RobustReference) from
+// kGradeTrustAfterS after the start (5 pitch warm-up time constants: the gyro bias is learnt).
+// Why these values: on a flat road the reference and the gyro agree to 1-2 mrad; a 1 % grade is
+// 10 mrad. A gyro bias drifts about 2e-5 rad/s per root second (YRS3 class), so 1e-5 rad/s^2
+// leaves it ten times the room it needs and a hill almost none. A hill takes seconds to tens of
+// seconds to drive over: after 60 s of distrust the reference is trusted again (for 30 s: ten
+// time constants of the filters' 1/3 rad/s).
+constexpr RobustReference kGradeRobustness{0.005, 1e-5, 60.0, 30.0};
 constexpr double kGradeTrustAfterS = 5.0 * kWarmupPitchTimeConstantS;
 // Corner of the road-level high-pass on the model's road input, relative to the heave corner.
 constexpr double kRoadLevelCornerRatio = 3.0;

@@ -5,6 +5,37 @@
 
 namespace roadprofile {
 
+namespace {
+// The reference's weight: 1 within the trust band, fading to 0 at twice it. *limit_bias: the bias
+// moves at most the rate limit (only while the reference is distrusted). After recover_after_s
+// of distrust the filter is the plain one for recovery_hold_s (a diverged estimate comes back,
+// and its bias is relearnt from the reference, before it may distrust the reference again).
+double reference_weight(double e, const RobustReference& lim, double dt, RobustState* st, bool* limit_bias) {
+  *limit_bias = false;
+  if (st->plain_left_s > 0.0) {
+    st->plain_left_s -= dt;
+    return 1.0;
+  }
+  const double a = std::abs(e);
+  if (a <= lim.trust_rad) {
+    st->distrusted_s = 0.0;
+    return 1.0;
+  }
+  st->distrusted_s += dt;
+  if (st->distrusted_s > lim.recover_after_s) {
+    st->distrusted_s = 0.0;
+    st->plain_left_s = lim.recovery_hold_s;
+    return 1.0;
+  }
+  *limit_bias = true;
+  return std::clamp(2.0 - a / lim.trust_rad, 0.0, 1.0);
+}
+
+double limited(double rate, bool limit, double max_rate) {
+  return limit ? std::clamp(rate, -max_rate, max_rate) : rate;
+}
+}  // namespace
+
 double PiPitchFilter::step(double q_prev, double q, double ref, double w_state, double w_bias,
                            double dt) {
   const double k1 = 2.0 * 0.7 * w_state, k2 = w_bias * w_bias;
@@ -16,11 +47,12 @@ double PiPitchFilter::step(double q_prev, double q, double ref, double w_state, 
 }
 
 double PiPitchFilter::step_robust(double q_prev, double q, double ref, double w_state, double w_bias,
-                                  double trust, double bias_rate_limit, double dt) {
+                                  const RobustReference& lim, double dt) {
   const double e = ref - pitch_;
-  const double weight = std::clamp(2.0 - std::abs(e) / trust, 0.0, 1.0);
+  bool limit_bias = false;
+  const double weight = reference_weight(e, lim, dt, &robust_, &limit_bias);
   const double k1 = 2.0 * 0.7 * w_state, k2 = w_bias * w_bias;
-  bias_ -= std::clamp(k2 * e * weight, -bias_rate_limit, bias_rate_limit) * dt;
+  bias_ -= limited(k2 * e * weight, limit_bias, lim.bias_rate_limit_radps2) * dt;
   pitch_ += (0.5 * (q_prev + q) - bias_ + k1 * e * weight) * dt;
   return pitch_;
 }
@@ -32,6 +64,17 @@ double ThirdOrderPitchFilter::step(double q_prev, double q, double ref, double w
   const double e = ref - pitch_;
   lag_ += (e - 3.0 * w_state * lag_) * dt;
   integral_ += w_bias * w_bias * w_bias * lag_ * dt;
+  pitch_ += (0.5 * (q_prev + q) + 3.0 * w_state * w_state * lag_ + integral_) * dt;
+  return pitch_;
+}
+
+double ThirdOrderPitchFilter::step_robust(double q_prev, double q, double ref, double w_state,
+                                          double w_bias, const RobustReference& lim, double dt) {
+  const double e = ref - pitch_;
+  bool limit_bias = false;
+  const double weight = reference_weight(e, lim, dt, &robust_, &limit_bias);
+  lag_ += (e * weight - 3.0 * w_state * lag_) * dt;
+  integral_ += limited(w_bias * w_bias * w_bias * lag_, limit_bias, lim.bias_rate_limit_radps2) * dt;
   pitch_ += (0.5 * (q_prev + q) + 3.0 * w_state * w_state * lag_ + integral_) * dt;
   return pitch_;
 }

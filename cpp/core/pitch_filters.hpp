@@ -16,40 +16,61 @@
 
 namespace roadprofile {
 
+// How far a robust pitch filter trusts its reference (step_robust). Why: the flat-road reference
+// agrees with the gyro to 1-2 mrad, and a larger disagreement is a grade, which the reference
+// cannot know (a 1 % grade is 10 mrad), not a gyro error. Within trust_rad of the estimate the
+// filter is the plain one; beyond, the reference's weight falls, to 0 at twice trust_rad, and
+// the bias (learnt from the reference) moves at most bias_rate_limit_radps2. After
+// recover_after_s of distrust the filter is the plain one for recovery_hold_s: a grade held that
+// long is taken as level (the plain filter's behaviour), and a diverged estimate (say after a
+// gyro bias jump) comes back and relearns its bias.
+struct RobustReference {
+  double trust_rad = 0.005;
+  double bias_rate_limit_radps2 = 1e-5;
+  double recover_after_s = 60.0;
+  double recovery_hold_s = 30.0;
+};
+struct RobustState {
+  double distrusted_s = 0.0, plain_left_s = 0.0;
+};
+
 class PiPitchFilter {
  public:
-  void reset(double pitch_rad) { pitch_ = pitch_rad; }
+  void reset(double pitch_rad) { pitch_ = pitch_rad; robust_ = {}; }
   // w_state_radps sets k1, w_bias_radps sets k2 (they differ during a warm restart, when the
   // bias is known but the state is not).
   double step(double q_prev_radps, double q_radps, double ref_rad, double w_state_radps,
               double w_bias_radps, double dt_s);
-  // The same, but robust to a reference that is wrong by more than trust_rad: the reference's
-  // weight falls from 1 at trust_rad to 0 at twice that, and the bias moves at most
-  // bias_rate_limit_radps2. Why: the flat-road reference is right to a few mrad, and a larger
-  // disagreement with the gyro is a grade (the reference cannot know it), not a gyro error.
+  // The same, robust to a wrong reference (RobustReference).
   double step_robust(double q_prev_radps, double q_radps, double ref_rad, double w_state_radps,
-                     double w_bias_radps, double trust_rad, double bias_rate_limit_radps2, double dt_s);
+                     double w_bias_radps, const RobustReference& lim, double dt_s);
   double pitch_rad() const { return pitch_; }
   double bias_radps() const { return bias_; }
 
  private:
   double pitch_ = 0.0, bias_ = 0.0;
+  RobustState robust_;
 };
 
 class ThirdOrderPitchFilter {
  public:
-  void reset(double pitch_rad) { pitch_ = pitch_rad; }
+  void reset(double pitch_rad) { pitch_ = pitch_rad; robust_ = {}; }
   // Restart after a gap: a new state, the bias estimate (in the integral) kept.
-  void restart_state(double pitch_rad) { pitch_ = pitch_rad; lag_ = 0.0; }
+  void restart_state(double pitch_rad) { pitch_ = pitch_rad; lag_ = 0.0; robust_ = {}; }
   // w_state_radps: the lag's and the proportional path's corner; w_bias_radps: the integral's.
   double step(double q_prev_radps, double q_radps, double ref_rad, double w_state_radps,
               double w_bias_radps, double dt_s);
+  // Robust to a wrong reference (RobustReference; the integral, minus the bias, moves at most
+  // bias_rate_limit_radps2).
+  double step_robust(double q_prev_radps, double q_radps, double ref_rad, double w_state_radps,
+                     double w_bias_radps, const RobustReference& lim, double dt_s);
   double pitch_rad() const { return pitch_; }
   // The correction's integral: minus the gyro bias once settled.
   double bias_radps() const { return -integral_; }
 
  private:
   double pitch_ = 0.0, lag_ = 0.0, integral_ = 0.0;
+  RobustState robust_;
 };
 
 }  // namespace roadprofile

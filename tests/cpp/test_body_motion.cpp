@@ -64,7 +64,7 @@ TEST(ComplementaryBodyMotion, EveryPitchTakesTheSteadyPitchOfBraking) {
   EXPECT_NEAR(m.pitch_rad, stat, 0.02 * std::abs(stat));
 }
 
-TEST(ComplementaryBodyMotion, TheSpeedPitchFollowsTheGyroUpAHillTheReferenceCannotSee) {
+TEST(ComplementaryBodyMotion, TheSpeedAndProfilePitchFollowTheGyroUpAHillTheReferenceCannotSee) {
   // GIVEN: 12 s of flat road (the gyro bias is learnt), then a 2 m x 100 m raised-cosine hill at
   // 30 km/h: the body pitches with the grade (up to 63 mrad), the gyro sees it exactly, and the
   // braking reference knows nothing of it. Pitch sign: nose down positive (road rising: negative).
@@ -75,7 +75,7 @@ TEST(ComplementaryBodyMotion, TheSpeedPitchFollowsTheGyroUpAHillTheReferenceCann
   auto grade = [&](double x) {
     return (x > start && x < start + length) ? M_PI * height / length * std::sin(2 * M_PI * (x - start) / length) : 0.0;
   };
-  double worst = 0.0, peak = 0.0, theta_prev = 0.0;
+  double worst = 0.0, worst_profile = 0.0, peak = 0.0, theta_prev = 0.0;
   for (int k = 0; k < static_cast<int>(30.0 / kDt); ++k) {
     const double x = k * kDt * speed;
     const double theta = -std::atan(grade(x));
@@ -84,10 +84,13 @@ TEST(ComplementaryBodyMotion, TheSpeedPitchFollowsTheGyroUpAHillTheReferenceCann
     theta_prev = theta;
     const BodyMotion m = body.step(in);
     worst = std::max(worst, std::abs(m.speed_pitch_rad - theta));
+    worst_profile = std::max(worst_profile, std::abs(m.pitch_rad - theta));
     peak = std::max(peak, std::abs(theta));
   }
   // THEN: the speed's pitch (which projects gravity out of the x accelerometer: 1 mrad is
-  // 0.01 m/s^2 of false acceleration) stays within 2 mrad of the true pitch over the hill.
+  // 0.01 m/s^2 of false acceleration) stays within 2 mrad of the true pitch over the hill, and
+  // so does the profile's (its lever arm of 2 m: 4 mm).
   ASSERT_GT(peak, 0.06);
   EXPECT_LT(worst, 0.002);
+  EXPECT_LT(worst_profile, 0.002);
 }

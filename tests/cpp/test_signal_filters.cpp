@@ -210,7 +210,7 @@ TEST(PitchFilters, TheRobustPiFilterLeavesAWrongReferenceAndKeepsItsBias) {
     const double theta = t < 6 ? 0.01 * t : (t < 12 ? 0.06 - 0.01 * (t - 6) : 0.0);
     const double q = rate + bias;
     plain.step(q_prev, q, 0.0, wc, wc, dt);
-    robust.step_robust(q_prev, q, 0.0, wc, wc, 0.005, 1e-5, dt);
+    robust.step_robust(q_prev, q, 0.0, wc, wc, RobustReference{0.005, 1e-5, 60.0, 30.0}, dt);
     q_prev = q;
     worst_plain = std::max(worst_plain, std::abs(plain.pitch_rad() - theta));
     worst_robust = std::max(worst_robust, std::abs(robust.pitch_rad() - theta));
@@ -222,4 +222,29 @@ TEST(PitchFilters, TheRobustPiFilterLeavesAWrongReferenceAndKeepsItsBias) {
   EXPECT_LT(worst_robust, 0.01);
   EXPECT_NEAR(robust.bias_radps(), bias, 1e-5 * 30 + 1e-9);
   EXPECT_LT(std::abs(robust.pitch_rad()), 1e-3);  // back on the flat, back on the reference
+}
+
+TEST(PitchFilters, ARobustFilterThatDivergedTrustsItsReferenceAgainAfterTheRecoveryTime) {
+  // GIVEN: robust PI and third-order filters on a level body whose gyro bias jumps by 5 mrad/s
+  // (far outside its drift) after they learnt it: the estimates leave the reference's band.
+  const double dt = 0.005, wc = 1.0 / 3.0;
+  const RobustReference lim{0.005, 1e-5, 20.0, 30.0};
+  PiPitchFilter pi;
+  ThirdOrderPitchFilter third;
+  pi.reset(0.0);
+  third.reset(0.0);
+  double worst_pi = 0, worst_third = 0;
+  for (int k = 0; k < 200 * 120; ++k) {
+    const double q = k * dt < 10 ? 0.0 : 0.005;
+    pi.step_robust(q, q, 0.0, wc, wc, lim, dt);
+    third.step_robust(q, q, 0.0, wc, wc, lim, dt);
+    worst_pi = std::max(worst_pi, std::abs(pi.pitch_rad()));
+    worst_third = std::max(worst_third, std::abs(third.pitch_rad()));
+  }
+  // THEN: both went far out (beyond twice the band, where the reference has no weight) and came
+  // back to it once the reference was trusted again.
+  EXPECT_GT(worst_pi, 0.05);
+  EXPECT_GT(worst_third, 0.05);
+  EXPECT_LT(std::abs(pi.pitch_rad()), 0.005);
+  EXPECT_LT(std::abs(third.pitch_rad()), 0.005);
 }
