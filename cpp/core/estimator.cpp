@@ -223,7 +223,7 @@ InputResult Estimator::add_speed(const SpeedSample& s) {
     return InputResult::kLate;
   if (have_pending_imu_) flush_pending_imu();
   if (!speed_.add_gps(s.utime, s.speed_mps)) return InputResult::kLate;
-  if (recorder_) recorder_->add_gps(s.utime, s.speed_mps);
+  if (recorder_) recorder_->add_gps(s.utime, speed_.measured_mps());
   last_gps_utime_ = s.utime;
   return InputResult::kAccepted;
 }

@@ -48,7 +48,13 @@ void SpeedEstimator::propagate(int64_t utime, double accel_x) {
     a_ = 0.0;
   }
   stopped_ = std::max(v_, gps_hold_) < min_speed_;
-  if (!stopped_) s_ += 0.5 * (std::max(v_prev, 0.0) + std::max(v_, 0.0)) * dt;
+  // Standing (for the distance and the zero-velocity updates): entered well below min_speed, so
+  // that the distance of the last metres of a stop and the first of a start is not lost (from
+  // 0.5 m/s at 3 m/s^2: 4 cm), left as soon as the accelerometer or the GPS says it moves.
+  const double enter = kStandingEnterFraction * min_speed_, leave = kStandingLeaveFraction * min_speed_;
+  if (!standing_ && fused_ && v_ < enter && gps_hold_ < min_speed_) standing_ = true;
+  else if (standing_ && (!fused_ || v_ > leave || gps_hold_ > leave)) standing_ = false;
+  if (!(fused_ ? standing_ : stopped_)) s_ += 0.5 * (std::max(v_prev, 0.0) + std::max(v_, 0.0)) * dt;
   push();
 }
 
@@ -73,6 +79,11 @@ bool SpeedEstimator::entry_at(int64_t utime, Entry* out) const {
 
 bool SpeedEstimator::add_gps(int64_t utime, double speed) {
   gps_hold_ = speed;
+  // A standing car's GPS speed is a magnitude: its noise is folded to positive values (a mean of
+  // 0.4 sigma, 0.02 m/s), which the filter would learn as accelerometer bias and carry into the
+  // start. Standing, the measurement is zero velocity.
+  if (fused_ && have_gps_ && standing_ && speed <= kStandingLeaveFraction * min_speed_) speed = 0.0;
+  measured_mps_ = speed;
   const double r = noise_.gps_speed_sigma_mps * noise_.gps_speed_sigma_mps;
   if (!have_gps_) {
     have_gps_ = true;
@@ -97,7 +108,7 @@ bool SpeedEstimator::add_gps(int64_t utime, double speed) {
     // GPS and the integrated accelerometer disagree beyond belief (a wheel spin, a step in the
     // GPS, a fault): believe the GPS and start the speed afresh, keeping the bias.
     v_ += innovation;
-    if (!stopped_) s_ += innovation * lag;
+    if (!standing_) s_ += innovation * lag;
     pvv_ = r;
     pvb_ = 0.0;
     for (size_t n = 0, i = (head_ + hist_.size() - 1) % hist_.size(); n < count_;
@@ -113,7 +124,7 @@ bool SpeedEstimator::add_gps(int64_t utime, double speed) {
   // Carried to now through F: v(now) changes by dv - db * lag.
   v_ += dv - db * lag_s;
   b_ += db;
-  if (!stopped_) s_ += dv * lag_s - 0.5 * db * lag_s * lag_s;
+  if (!standing_) s_ += dv * lag_s - 0.5 * db * lag_s * lag_s;
   // Covariance: P_now -= F (P_then h h^T P_then / s) F^T, h = [1, 0].
   const double cv = then.pvv - lag_s * then.pvb, cb = then.pvb;  // F P_then h
   pvv_ -= cv * cv / s;

@@ -6,7 +6,10 @@
 //    against the estimate *at that instant* (kept with its covariance in a short history), and
 //    the correction is carried forward to now through F (speed, bias and distance).
 //  - hold (mode paper): the newest GPS speed, held, integrated.
-// Stopped car: below min_speed the distance does not move (no drift while standing).
+// Stopped car: below min_speed no new road is measured (stopped()); the distance stops only
+// once the speed is near zero (standing: below kStandingEnterFraction * min_speed, until above
+// kStandingLeaveFraction * min_speed), and while standing the GPS update is a zero-velocity
+// update (no drift while standing).
 #pragma once
 
 #include <cstddef>
@@ -16,6 +19,9 @@
 #include "core/params.hpp"
 
 namespace roadprofile {
+
+constexpr double kStandingEnterFraction = 0.1;
+constexpr double kStandingLeaveFraction = 0.2;
 
 struct SpeedNoise {
   double gps_speed_sigma_mps = 0.05;
@@ -45,6 +51,10 @@ class SpeedEstimator {
   // Longitudinal acceleration with the bias removed.
   double accel_mps2() const { return a_; }
   bool stopped() const { return stopped_; }
+  bool standing() const { return standing_; }
+  // The speed measurement the last add_gps used (zero while standing): what the offline
+  // smoother must see too.
+  double measured_mps() const { return measured_mps_; }
   int64_t utime() const { return t_; }
 
  private:
@@ -57,9 +67,9 @@ class SpeedEstimator {
   double min_speed_;
   std::vector<Entry> hist_;  // ring buffer
   size_t head_ = 0, count_ = 0;
-  bool have_gps_ = false, started_ = false, stopped_ = true;
+  bool have_gps_ = false, started_ = false, stopped_ = true, standing_ = false;
   int64_t t_ = 0, t_start_ = 0;
-  double v_ = 0.0, s_ = 0.0, b_ = 0.0, a_ = 0.0, gps_hold_ = 0.0;
+  double v_ = 0.0, s_ = 0.0, b_ = 0.0, a_ = 0.0, gps_hold_ = 0.0, measured_mps_ = 0.0;
   double pvv_ = 0.0, pvb_ = 0.0, pbb_ = 0.0;  // covariance of [v, b]
 };
 

@@ -128,7 +128,7 @@ TravelTrack::Segment SpeedSmoother::smooth_segment(const Recording& rec) const {
   out.distance_m.resize(n);
   double s = 0.0;
   for (size_t k = 0; k < n; ++k) {
-    if (k > 0 && std::max(vs[k - 1], vs[k]) >= min_speed_mps_)
+    if (k > 0 && std::max(vs[k - 1], vs[k]) >= kStandingEnterFraction * min_speed_mps_)
       s += 0.5 * (std::max(vs[k - 1], 0.0) + std::max(vs[k], 0.0)) * (rec.steps[k].utime - rec.steps[k - 1].utime) * 1e-6;
     out.utime[k] = rec.steps[k].utime;
     out.speed_mps[k] = vs[k];

@@ -7,7 +7,7 @@
 //             P_k = F_k P_{k-1} F_k^T + diag(q_a dt_k, q_b dt_k)
 //             GPS at t_g in (t_{k-1}, t_k]:  z + (t_k - t_g) a_k = [1, t_k - t_g] x_k + n
 //   backward: C_k = P_k F_{k+1}^T Ppred_{k+1}^-1,  xs_k = x_k + C_k (xs_{k+1} - xpred_{k+1})
-//   distance: trapezoid of max(v, 0) where v >= min_speed (a standing car does not move)
+//   distance: trapezoid of max(v, 0) where v >= kStandingEnterFraction * min_speed (standing)
 //
 // Use: record a whole log through an Estimator with record_travel() (which feeds add_accel and
 // add_gps exactly as the causal filter sees them), call smooth(), and replay the log again with

@@ -128,3 +128,40 @@ TEST(SpeedSmoother, NoGpsGivesNoTrack) {
   double v, s;
   EXPECT_FALSE(track.at(0, 1'000'000, &cursor, &v, &s));
 }
+
+TEST(SpeedEstimator, AStopAndGoLosesNoDistanceAndAStandingGpsDoesNotBiasTheStart) {
+  // GIVEN: 30 km/h, braking at 3 m/s^2 to a stop, 10 s standing, 2 m/s^2 back to 30 km/h and
+  // 5 s of cruise; an exact accelerometer; a GPS whose speed is a magnitude (standing, its
+  // noise folds to positive values, 0.02 m/s on average).
+  const double v0 = 30 / 3.6, t_stop = 2.0 + v0 / 3.0, t_go = t_stop + 10.0, t_cruise = t_go + v0 / 2.0;
+  auto accel = [&](double t) { return t < 2.0 ? 0.0 : (t < t_stop ? -3.0 : (t < t_go ? 0.0 : (t < t_cruise ? 2.0 : 0.0))); };
+  SpeedEstimator est(true, kNoise, 0.5, 1.0);
+  std::mt19937 rng(4);
+  std::normal_distribution<double> n(0.0, kGpsSigma);
+  double v = v0, s = 0.0, worst_standing_creep = 0.0, s_at_stop = -1.0, err_before = 0.0, err_after = 0.0;
+  const int64_t t0 = 1'000'000;
+  const double seconds = t_cruise + 5.0;
+  for (int k = 0; k <= static_cast<int>(seconds * 200); ++k) {
+    const double t = k * 0.005;
+    if (k > 0) {
+      const double a = accel(t - 0.005);
+      const double v_next = std::max(0.0, v + a * 0.005);
+      s += 0.5 * (v + v_next) * 0.005;
+      v = v_next;
+    }
+    est.propagate(t0 + k * 5000, accel(t - 0.005));  // the acceleration over the step just ended
+    if (k % 40 == 0) est.add_gps(t0 + k * 5000, std::abs(v + n(rng)));
+    if (k == static_cast<int>((t_stop - 1.0) * 200)) err_before = est.distance_m() - s;
+    if (k == static_cast<int>((t_go + 1.0) * 200)) err_after = est.distance_m() - s;
+    if (t > t_stop + 1.0 && t < t_go) {
+      if (s_at_stop < 0) s_at_stop = est.distance_m();
+      worst_standing_creep = std::max(worst_standing_creep, std::abs(est.distance_m() - s_at_stop));
+    }
+  }
+  // THEN: standing, the distance does not creep, and the stop and the start (from 1 s before the
+  // car stands to 1 s after it goes) add less than 2 cm to the distance's error. A dead band
+  // below 0.5 m/s would lose 4 cm at the stop and 6 cm at the start.
+  EXPECT_LT(worst_standing_creep, 0.005);
+  EXPECT_NEAR(err_after, err_before, 0.02);
+  EXPECT_NEAR(est.speed_mps(), v0, 0.05);
+}
