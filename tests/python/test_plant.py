@@ -263,3 +263,11 @@ def test_csv_road_combined_features_and_csv_speed_profile(tmp_path):
     assert prof.distance_m(2.0) == pytest.approx(20.0)
     assert prof.distance_m(4.0) == pytest.approx(30.0)
     assert prof.distance_m(9.0) == pytest.approx(30.0)
+    # A stop and go: 3 m/s^2 from 10 m/s to a stop at 2 + 10/3 s, standing 5 s, 2 m/s^2 back.
+    sg = make_speed(plant_args("--speed-kph", "36", "--brake-mps2", "3", "--brake-at-s", "2", "--stand-s", "5",
+                               "--accel-mps2", "2"))
+    t_stop = 2.0 + 10.0 / 3.0
+    assert sg.speed_mps(t_stop + 2.5) == 0.0 and sg.distance_m(t_stop + 4.0) == pytest.approx(20.0 + 100.0 / 6.0)
+    assert sg.speed_mps(t_stop + 5.0 + 2.5) == pytest.approx(5.0) and sg.speed_mps(60.0) == pytest.approx(10.0)
+    with pytest.raises(ValueError, match="--stand-s needs"):
+        make_speed(plant_args("--stand-s", "5", "--brake-mps2", "3"))

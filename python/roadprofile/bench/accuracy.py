@@ -43,6 +43,11 @@ SCENARIOS = {
     # Robustness: a 2 m x 100 m hill (grade up to 6.3 %) from 100 m on. The whole car pitches with
     # the grade, which neither suspension model sees: gravity along the x accelerometer.
     "hill 2 m over 100 m, 30 km/h": (["--road", "hill+bump", "--speed-kph", "30"], BUMP, dict(position_drift_10m_cm=4)),
+    # Robustness: a stop and go (30 km/h, 3 m/s^2 to a stop at 6 s, 5 s standing, 2 m/s^2 back),
+    # with the braking target for position.
+    "stop and go, 30 km/h": (["--road", "bump", "--speed-kph", "30", "--brake-mps2", "3", "--brake-at-s", "6",
+                              "--stand-s", "5", "--accel-mps2", "2", "--duration-s", "30"], BUMP,
+                             dict(position_drift_10m_cm=8)),
     "ideal bump 30 km/h": (["--road", "bump", "--speed-kph", "30", "--ideal"], BUMP, dict(rms_mm=0.1, after_bump_rms_mm=0.1)),
     "ideal ISO C 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal"], None, dict(rms_mm=0.1)),
 }

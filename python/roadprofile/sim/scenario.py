@@ -42,6 +42,9 @@ def add_scenario_arguments(p: argparse.ArgumentParser):
     g.add_argument("--accel-mps2", type=float, help="accelerate at this rate from --brake-at-s")
     g.add_argument("--brake-at-s", type=float, default=None, help="when braking/accelerating starts (s)")
     g.add_argument("--to-kph", type=float, default=None, help="speed at the end of braking/accelerating")
+    g.add_argument("--stand-s", type=float, default=None,
+                   help="stop and go: brake (--brake-mps2) to a stop, stand this long, accelerate "
+                        "(--accel-mps2) back to --speed-kph")
     g.add_argument("--speed-csv", metavar="FILE", help="speed profile CSV with columns time_s,speed_mps")
     g.add_argument("--duration-s", type=float, help="how long to drive (default: to the end of the road)")
     g.add_argument("--seed", type=int, default=1, help="random seed of the road and the sensor noise (default 1)")
@@ -71,6 +74,11 @@ def make_speed(args) -> SpeedProfile:
     v0 = args.speed_kph * KPH
     if args.speed_csv:
         return SpeedProfile.from_csv(args.speed_csv)
+    if args.stand_s is not None:
+        if args.brake_mps2 is None or args.accel_mps2 is None:
+            raise ValueError("--stand-s needs --brake-mps2 and --accel-mps2")
+        at = args.brake_at_s if args.brake_at_s is not None else 2.0
+        return SpeedProfile.stop_and_go(v0, args.brake_mps2, at, args.stand_s, args.accel_mps2)
     if args.brake_mps2 is not None:
         at = args.brake_at_s if args.brake_at_s is not None else 2.0
         return SpeedProfile.braking(v0, args.brake_mps2, at, (args.to_kph or 0.0) * KPH)

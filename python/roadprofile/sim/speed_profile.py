@@ -38,6 +38,17 @@ class SpeedProfile:
         return cls([0.0, brake_at_s, t_stop], [start_speed_mps, start_speed_mps, to_speed_mps])
 
     @classmethod
+    def stop_and_go(cls, start_speed_mps: float, decel_mps2: float, brake_at_s: float, stand_s: float,
+                    accel_mps2: float):
+        """Constant speed, braking to a stop, standing stand_s, accelerating back to the start speed."""
+        if decel_mps2 <= 0 or accel_mps2 <= 0 or stand_s <= 0:
+            raise ValueError("a stop and go needs --brake-mps2, --accel-mps2 and --stand-s positive")
+        t_stop = brake_at_s + start_speed_mps / decel_mps2
+        t_go = t_stop + stand_s
+        return cls([0.0, brake_at_s, t_stop, t_go, t_go + start_speed_mps / accel_mps2],
+                   [start_speed_mps, start_speed_mps, 0.0, 0.0, start_speed_mps])
+
+    @classmethod
     def accelerating(cls, start_speed_mps, accel_mps2, at_s, to_speed_mps):
         t_end = at_s + (to_speed_mps - start_speed_mps) / accel_mps2
         return cls([0.0, at_s, t_end], [start_speed_mps, start_speed_mps, to_speed_mps])
