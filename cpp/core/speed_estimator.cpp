@@ -115,6 +115,8 @@ bool SpeedEstimator::add_gps(int64_t utime, double speed) {
          ++n, i = (i + hist_.size() - 1) % hist_.size()) {
       if (hist_[i].utime < utime) break;
       hist_[i].v += innovation;
+      hist_[i].pvv = r;
+      hist_[i].pvb = 0.0;
     }
     return true;
   }
@@ -130,12 +132,21 @@ bool SpeedEstimator::add_gps(int64_t utime, double speed) {
   pvv_ -= cv * cv / s;
   pvb_ -= cv * cb / s;
   pbb_ -= cb * cb / s;
-  // The history after the GPS instant gets the same correction, so the next late sample is
-  // compared against the corrected estimate.
+  // The history after the GPS instant gets the same correction, estimate and covariance, so the
+  // next late sample is weighed against what is known then. Why the covariance too: a GPS that
+  // arrives a period or more late (0.2 s at 5 Hz, 0.1 s at 10 Hz) is weighed against an entry
+  // recorded before the previous sample's update; with that entry's stale covariance the filter
+  // counted the same information twice and diverged (its bias reached -2 m/s^2 within 10 s).
   for (size_t n = 0, i = (head_ + hist_.size() - 1) % hist_.size(); n < count_;
        ++n, i = (i + hist_.size() - 1) % hist_.size()) {
-    if (hist_[i].utime < utime) break;
-    hist_[i].v += dv - db * (hist_[i].utime - utime) * 1e-6;
+    Entry& e = hist_[i];
+    if (e.utime < utime) break;
+    const double lag_i = (e.utime - utime) * 1e-6;
+    e.v += dv - db * lag_i;
+    const double cv_i = then.pvv - lag_i * then.pvb;  // F_i P_then h
+    e.pvv -= cv_i * cv_i / s;
+    e.pvb -= cv_i * cb / s;
+    e.pbb -= cb * cb / s;
   }
   return true;
 }

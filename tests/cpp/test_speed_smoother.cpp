@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "core/speed_estimator.hpp"
 #include "core/speed_smoother.hpp"
@@ -164,4 +166,43 @@ TEST(SpeedEstimator, AStopAndGoLosesNoDistanceAndAStandingGpsDoesNotBiasTheStart
   EXPECT_LT(worst_standing_creep, 0.005);
   EXPECT_NEAR(err_after, err_before, 0.02);
   EXPECT_NEAR(est.speed_mps(), v0, 0.05);
+}
+
+TEST(SpeedEstimator, AGpsAPeriodOrMoreLateIsUsedAsWellAsAPromptOne) {
+  // GIVEN: 20 s at 30 km/h, an exact accelerometer, a 5 Hz GPS delivered at once, 0.2 s late (one
+  // period: each sample arrives with the next one's instant) or 0.25 s late; 10 seeds each.
+  auto run = [](int64_t latency_us, double* worst_bias) {
+    double sum_err = 0.0;
+    *worst_bias = 0.0;
+    for (unsigned seed = 1; seed <= 10; ++seed) {
+      SpeedEstimator est(true, kNoise, 0.5, 1.0);
+      std::mt19937 rng(seed);
+      std::normal_distribution<double> n(0.0, kGpsSigma);
+      std::vector<std::pair<int64_t, double>> in_flight;
+      const int64_t t0 = 1'000'000;
+      for (int k = 0; k <= 200 * 20; ++k) {
+        const int64_t t = t0 + k * 5000;
+        est.propagate(t, 0.0);
+        if (k % 40 == 0) in_flight.push_back({t, 30 / 3.6 + n(rng)});
+        while (!in_flight.empty() && in_flight.front().first + latency_us <= t) {
+          const bool used = est.add_gps(in_flight.front().first, in_flight.front().second);
+          // (Samples from before the first one arrived cannot be: the filter starts then.)
+          if (in_flight.front().first >= t0 + latency_us) EXPECT_TRUE(used);
+          in_flight.erase(in_flight.begin());
+        }
+        if (k > 200 * 5) *worst_bias = std::max(*worst_bias, std::abs(est.accel_bias_mps2()));
+      }
+      sum_err += std::abs(est.distance_m() - 30 / 3.6 * 20.0);
+    }
+    return sum_err / 10;
+  };
+  double b0, b1, b2;
+  const double prompt = run(0, &b0), one_period = run(200000, &b1), later = run(250000, &b2);
+  // THEN: the late filters are as good as the prompt one (the same information, later), and
+  // their bias estimate stays near the true zero (a filter that counts a sample twice diverges).
+  EXPECT_LT(b0, 0.02);
+  EXPECT_LT(b1, 0.02);
+  EXPECT_LT(b2, 0.02);
+  EXPECT_NEAR(one_period, prompt, 0.3 * prompt);
+  EXPECT_NEAR(later, prompt, 0.3 * prompt);
 }
