@@ -48,6 +48,11 @@ SCENARIOS = {
     "stop and go, 30 km/h": (["--road", "bump", "--speed-kph", "30", "--brake-mps2", "3", "--brake-at-s", "6",
                               "--stand-s", "5", "--accel-mps2", "2", "--duration-s", "30"], BUMP,
                              dict(position_drift_10m_cm=8)),
+    # Robustness: a 10 Hz GPS, 0.1 s late (a sample arrives with the next one's instant), for the
+    # plant and the estimator alike.
+    "bump 30 km/h, 10 Hz GPS": (["--road", "bump", "--speed-kph", "30"], BUMP,
+                                dict(after_bump_rms_mm=0.8, bump_height_error_mm=0.5, position_drift_10m_cm=4),
+                                {}, {"speed_rate_hz": 10.0}),
     "ideal bump 30 km/h": (["--road", "bump", "--speed-kph", "30", "--ideal"], BUMP, dict(rms_mm=0.1, after_bump_rms_mm=0.1)),
     "ideal ISO C 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal"], None, dict(rms_mm=0.1)),
 }
@@ -72,10 +77,27 @@ def scaled_vehicle_config(workdir: Path, config: str | None, factors: dict) -> s
     return str(out)
 
 
-def run_case(workdir: Path, name: str, args: list[str], seed: int, bump, config: str | None, plant_factors=None):
+def config_with(workdir: Path, config: str | None, values: dict) -> str:
+    """A copy of the config with some keys set (for the plant and the estimator alike)."""
+    from roadprofile.config import default_config_path
+    text = Path(config or default_config_path()).read_text()
+    for key, v in values.items():
+        m = re.search(rf"^(\s*{key}:\s*)([-0-9.eE+]+)", text, re.M)
+        if not m:
+            raise KeyError(f"{key} is not a key of the config")
+        text = text[:m.start(2)] + repr(v) + text[m.end(2):]
+    out = workdir / ("config_" + "_".join(f"{k}={v}" for k, v in values.items()) + ".yaml")
+    out.write_text(text)
+    return str(out)
+
+
+def run_case(workdir: Path, name: str, args: list[str], seed: int, bump, config: str | None, plant_factors=None,
+             both_values=None):
     log = workdir / f"{abs(hash(name))}_{seed}.lcmlog"
     cmd = [sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", str(log), "--seed", str(seed),
            "--bump-at-m", str(BUMP_AT_M), *args]
+    if both_values:
+        config = config_with(workdir, config, both_values)
     plant_config = scaled_vehicle_config(workdir, config, plant_factors) if plant_factors else config
     if plant_config:
         cmd += ["--config", plant_config]
@@ -168,10 +190,12 @@ def main(argv=None):
     t0 = time.monotonic()
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
-            args, bump, _, *plant = SCENARIOS[name]
+            args, bump, _, *extra = SCENARIOS[name]
+            plant = extra[0] if len(extra) > 0 else None
+            both = extra[1] if len(extra) > 1 else None
             results[name] = []
             for seed in range(a.first_seed, a.first_seed + a.seeds):
-                results[name].append(run_case(Path(tmp), name, args, seed, bump, a.config, plant[0] if plant else None))
+                results[name].append(run_case(Path(tmp), name, args, seed, bump, a.config, plant, both))
                 print(f"  {name}: seed {seed} done ({time.monotonic() - t0:.0f} s)", file=sys.stderr)
     table = summarise(results)
     print(format_table(table, a.seeds))
