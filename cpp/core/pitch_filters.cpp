@@ -36,14 +36,18 @@ double limited(double rate, bool limit, double max_rate) {
 }
 }  // namespace
 
+double PiPitchFilter::update(double q_prev, double q, double e, double weight, bool limit_bias,
+                             double bias_rate_limit, double w_state, double w_bias, double dt) {
+  const double k1 = 2.0 * 0.7 * w_state, k2 = w_bias * w_bias;
+  bias_ -= limited(k2 * e * weight, limit_bias, bias_rate_limit) * dt;
+  // Trapezoidal integration of the rate: no half-sample lag at the body modes.
+  pitch_ += (0.5 * (q_prev + q) - bias_ + k1 * e * weight) * dt;
+  return pitch_;
+}
+
 double PiPitchFilter::step(double q_prev, double q, double ref, double w_state, double w_bias,
                            double dt) {
-  const double k1 = 2.0 * 0.7 * w_state, k2 = w_bias * w_bias;
-  const double e = ref - pitch_;
-  bias_ -= k2 * e * dt;
-  // Trapezoidal integration of the rate: no half-sample lag at the body modes.
-  pitch_ += (0.5 * (q_prev + q) - bias_ + k1 * e) * dt;
-  return pitch_;
+  return update(q_prev, q, ref - pitch_, 1.0, false, 0.0, w_state, w_bias, dt);
 }
 
 double PiPitchFilter::step_robust(double q_prev, double q, double ref, double w_state, double w_bias,
@@ -51,21 +55,22 @@ double PiPitchFilter::step_robust(double q_prev, double q, double ref, double w_
   const double e = ref - pitch_;
   bool limit_bias = false;
   const double weight = reference_weight(e, lim, dt, &robust_, &limit_bias);
-  const double k1 = 2.0 * 0.7 * w_state, k2 = w_bias * w_bias;
-  bias_ -= limited(k2 * e * weight, limit_bias, lim.bias_rate_limit_radps2) * dt;
-  pitch_ += (0.5 * (q_prev + q) - bias_ + k1 * e * weight) * dt;
+  return update(q_prev, q, e, weight, limit_bias, lim.bias_rate_limit_radps2, w_state, w_bias, dt);
+}
+
+double ThirdOrderPitchFilter::update(double q_prev, double q, double e, double weight, bool limit_bias,
+                                     double bias_rate_limit, double w_state, double w_bias, double dt) {
+  // C(s) e = (3 w^2 + w^3 / s) * lag, lag = e / (s + 3 w). Forward Euler for the slow states
+  // (w dt < 0.01 at 200 Hz), trapezoidal for the rate.
+  lag_ += (e * weight - 3.0 * w_state * lag_) * dt;
+  integral_ += limited(w_bias * w_bias * w_bias * lag_, limit_bias, bias_rate_limit) * dt;
+  pitch_ += (0.5 * (q_prev + q) + 3.0 * w_state * w_state * lag_ + integral_) * dt;
   return pitch_;
 }
 
 double ThirdOrderPitchFilter::step(double q_prev, double q, double ref, double w_state,
                                    double w_bias, double dt) {
-  // C(s) e = (3 w^2 + w^3 / s) * lag, lag = e / (s + 3 w). Forward Euler for the slow states
-  // (w dt < 0.01 at 200 Hz), trapezoidal for the rate.
-  const double e = ref - pitch_;
-  lag_ += (e - 3.0 * w_state * lag_) * dt;
-  integral_ += w_bias * w_bias * w_bias * lag_ * dt;
-  pitch_ += (0.5 * (q_prev + q) + 3.0 * w_state * w_state * lag_ + integral_) * dt;
-  return pitch_;
+  return update(q_prev, q, ref - pitch_, 1.0, false, 0.0, w_state, w_bias, dt);
 }
 
 double ThirdOrderPitchFilter::step_robust(double q_prev, double q, double ref, double w_state,
@@ -73,10 +78,7 @@ double ThirdOrderPitchFilter::step_robust(double q_prev, double q, double ref, d
   const double e = ref - pitch_;
   bool limit_bias = false;
   const double weight = reference_weight(e, lim, dt, &robust_, &limit_bias);
-  lag_ += (e * weight - 3.0 * w_state * lag_) * dt;
-  integral_ += limited(w_bias * w_bias * w_bias * lag_, limit_bias, lim.bias_rate_limit_radps2) * dt;
-  pitch_ += (0.5 * (q_prev + q) + 3.0 * w_state * w_state * lag_ + integral_) * dt;
-  return pitch_;
+  return update(q_prev, q, e, weight, limit_bias, lim.bias_rate_limit_radps2, w_state, w_bias, dt);
 }
 
 }  // namespace roadprofile

@@ -50,6 +50,10 @@ class PiPitchFilter {
  private:
   double pitch_ = 0.0, bias_ = 0.0;
   RobustState robust_;
+  // One step with the reference error e weighted by `weight` (1: the plain filter), the bias's
+  // rate limited if limit_bias.
+  double update(double q_prev, double q, double e, double weight, bool limit_bias, double bias_rate_limit,
+                double w_state, double w_bias, double dt);
 };
 
 class ThirdOrderPitchFilter {
@@ -71,6 +75,10 @@ class ThirdOrderPitchFilter {
  private:
   double pitch_ = 0.0, lag_ = 0.0, integral_ = 0.0;
   RobustState robust_;
+  // One step with the reference error e weighted by `weight` (1: the plain filter), the bias's
+  // rate limited if limit_bias.
+  double update(double q_prev, double q, double e, double weight, bool limit_bias, double bias_rate_limit,
+                double w_state, double w_bias, double dt);
 };
 
 }  // namespace roadprofile

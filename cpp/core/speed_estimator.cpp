@@ -111,43 +111,29 @@ bool SpeedEstimator::add_gps(int64_t utime, double speed) {
     if (!standing_) s_ += innovation * lag;
     pvv_ = r;
     pvb_ = 0.0;
-    for (size_t n = 0, i = (head_ + hist_.size() - 1) % hist_.size(); n < count_;
-         ++n, i = (i + hist_.size() - 1) % hist_.size()) {
-      if (hist_[i].utime < utime) break;
-      hist_[i].v += innovation;
-      hist_[i].pvv = r;
-      hist_[i].pvb = 0.0;
-    }
+    for_entries_since(utime, [&](Entry& e) { e.v += innovation; e.pvv = r; e.pvb = 0.0; });
     return true;
   }
-  const double kv = then.pvv / s, kb = then.pvb / s;
-  const double dv = kv * innovation, db = kb * innovation;
-  const double lag_s = lag;
-  // Carried to now through F: v(now) changes by dv - db * lag.
-  v_ += dv - db * lag_s;
+  const double dv = then.pvv / s * innovation, db = then.pvb / s * innovation;
+  // The correction at `lag` after the sample instant, carried there through F: the speed by
+  // dv - db lag, and the covariance P -= F (P_then h h^T P_then / s) F^T, h = [1, 0].
+  const double cb = then.pvb;
+  auto correct = [&](double lag_s, double* v, double* pvv, double* pvb, double* pbb) {
+    const double cv = then.pvv - lag_s * then.pvb;  // F P_then h
+    *v += dv - db * lag_s;
+    *pvv -= cv * cv / s;
+    *pvb -= cv * cb / s;
+    *pbb -= cb * cb / s;
+  };
+  correct(lag, &v_, &pvv_, &pvb_, &pbb_);
   b_ += db;
-  if (!standing_) s_ += dv * lag_s - 0.5 * db * lag_s * lag_s;
-  // Covariance: P_now -= F (P_then h h^T P_then / s) F^T, h = [1, 0].
-  const double cv = then.pvv - lag_s * then.pvb, cb = then.pvb;  // F P_then h
-  pvv_ -= cv * cv / s;
-  pvb_ -= cv * cb / s;
-  pbb_ -= cb * cb / s;
+  if (!standing_) s_ += dv * lag - 0.5 * db * lag * lag;
   // The history after the GPS instant gets the same correction, estimate and covariance, so the
   // next late sample is weighed against what is known then. Why the covariance too: a GPS that
   // arrives a period or more late (0.2 s at 5 Hz, 0.1 s at 10 Hz) is weighed against an entry
   // recorded before the previous sample's update; with that entry's stale covariance the filter
   // counted the same information twice and diverged (its bias reached -2 m/s^2 within 10 s).
-  for (size_t n = 0, i = (head_ + hist_.size() - 1) % hist_.size(); n < count_;
-       ++n, i = (i + hist_.size() - 1) % hist_.size()) {
-    Entry& e = hist_[i];
-    if (e.utime < utime) break;
-    const double lag_i = (e.utime - utime) * 1e-6;
-    e.v += dv - db * lag_i;
-    const double cv_i = then.pvv - lag_i * then.pvb;  // F_i P_then h
-    e.pvv -= cv_i * cv_i / s;
-    e.pvb -= cv_i * cb / s;
-    e.pbb -= cb * cb / s;
-  }
+  for_entries_since(utime, [&](Entry& e) { correct((e.utime - utime) * 1e-6, &e.v, &e.pvv, &e.pvb, &e.pbb); });
   return true;
 }
 

@@ -51,7 +51,6 @@ class SpeedEstimator {
   // Longitudinal acceleration with the bias removed.
   double accel_mps2() const { return a_; }
   bool stopped() const { return stopped_; }
-  bool standing() const { return standing_; }
   // The speed measurement the last add_gps used (zero while standing): what the offline
   // smoother must see too.
   double measured_mps() const { return measured_mps_; }
@@ -61,6 +60,15 @@ class SpeedEstimator {
   struct Entry { int64_t utime; double v, pvv, pvb, pbb; };
   bool entry_at(int64_t utime, Entry* out) const;
   void push();
+  // f(entry) for each history entry at or after utime, newest first.
+  template <class F>
+  void for_entries_since(int64_t utime, F&& f) {
+    for (size_t n = 0, i = (head_ + hist_.size() - 1) % hist_.size(); n < count_;
+         ++n, i = (i + hist_.size() - 1) % hist_.size()) {
+      if (hist_[i].utime < utime) break;
+      f(hist_[i]);
+    }
+  }
 
   bool fused_;
   SpeedNoise noise_;

@@ -63,32 +63,31 @@ MODE_FLAGS = {"paper": ["--mode", "paper"], "complementary": ["--mode", "complem
 METRICS = ("rms_mm", "after_bump_rms_mm", "bump_height_error_mm", "position_drift_10m_cm")
 
 
-def scaled_vehicle_config(workdir: Path, config: str | None, factors: dict) -> str:
-    """A copy of the config with some vehicle keys scaled (for the plant only)."""
+def edited_config(workdir: Path, config: str | None, name: str, new_values: dict) -> str:
+    """A copy of the config (default: the paper's) with the numeric value of each key in
+    new_values replaced by new_values[key](old value), written to workdir/name."""
     from roadprofile.config import default_config_path
     text = Path(config or default_config_path()).read_text()
-    for key, f in factors.items():
+    for key, new in new_values.items():
         m = re.search(rf"^(\s*{key}:\s*)([-0-9.eE+]+)", text, re.M)
         if not m:
             raise KeyError(f"{key} is not a key of the config")
-        text = text[:m.start(2)] + repr(float(m.group(2)) * f) + text[m.end(2):]
-    out = workdir / ("plant_" + "_".join(f"{k}x{f}" for k, f in factors.items()) + ".yaml")
+        text = text[:m.start(2)] + repr(new(float(m.group(2)))) + text[m.end(2):]
+    out = workdir / name
     out.write_text(text)
     return str(out)
+
+
+def scaled_vehicle_config(workdir: Path, config: str | None, factors: dict) -> str:
+    """A copy of the config with some vehicle keys scaled (for the plant only)."""
+    return edited_config(workdir, config, "plant_" + "_".join(f"{k}x{f}" for k, f in factors.items()) + ".yaml",
+                         {k: (lambda old, f=f: old * f) for k, f in factors.items()})
 
 
 def config_with(workdir: Path, config: str | None, values: dict) -> str:
     """A copy of the config with some keys set (for the plant and the estimator alike)."""
-    from roadprofile.config import default_config_path
-    text = Path(config or default_config_path()).read_text()
-    for key, v in values.items():
-        m = re.search(rf"^(\s*{key}:\s*)([-0-9.eE+]+)", text, re.M)
-        if not m:
-            raise KeyError(f"{key} is not a key of the config")
-        text = text[:m.start(2)] + repr(v) + text[m.end(2):]
-    out = workdir / ("config_" + "_".join(f"{k}={v}" for k, v in values.items()) + ".yaml")
-    out.write_text(text)
-    return str(out)
+    return edited_config(workdir, config, "config_" + "_".join(f"{k}={v}" for k, v in values.items()) + ".yaml",
+                         {k: (lambda old, v=v: v) for k, v in values.items()})
 
 
 def run_case(workdir: Path, name: str, args: list[str], seed: int, bump, config: str | None, plant_factors=None,
