@@ -3,6 +3,7 @@ add_library(rp_core STATIC
   core/params.cpp
   core/signal_filters.cpp
   core/beam_geometry.cpp
+  core/innovation_monitor.cpp
   core/speed_estimator.cpp
   core/speed_smoother.cpp
   core/suspension_model.cpp

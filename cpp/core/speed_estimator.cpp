@@ -39,7 +39,8 @@ void SpeedEstimator::propagate(int64_t utime, double accel_x) {
     v_ += a_ * dt;
     // P = F P F^T + Q with F = [[1, -dt], [0, 1]].
     const double qa = noise_.accel_noise_density_mps2_per_rthz * noise_.accel_noise_density_mps2_per_rthz;
-    const double qb = noise_.accel_bias_drift_mps2_per_rts * noise_.accel_bias_drift_mps2_per_rts;
+    const double qb = noise_.accel_bias_drift_mps2_per_rts * noise_.accel_bias_drift_mps2_per_rts *
+                      (innovations_.biased() ? kBiasDriftBoost : 1.0);
     pvv_ += -2.0 * dt * pvb_ + dt * dt * pbb_ + qa * dt;
     pvb_ += -dt * pbb_;
     pbb_ += qb * dt;
@@ -104,6 +105,7 @@ bool SpeedEstimator::add_gps(int64_t utime, double speed) {
   const double innovation = speed - then.v;
   const double s = then.pvv + r;
   const double lag = std::max(0.0, (t_ - utime) * 1e-6);
+  if (!standing_) innovations_.add(utime, innovation / std::sqrt(s));
   if (innovation * innovation > kGateSigmas * kGateSigmas * s) {
     // GPS and the integrated accelerometer disagree beyond belief (a wheel spin, a step in the
     // GPS, a fault): believe the GPS and start the speed afresh, keeping the bias.

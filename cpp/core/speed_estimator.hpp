@@ -6,6 +6,12 @@
 //    against the estimate *at that instant* (kept with its covariance in a short history), and
 //    the correction is carried forward to now through F (speed, bias and distance).
 //  - hold (mode paper): the newest GPS speed, held, integrated.
+//    The bias's random walk is what the accelerometer's drift allows, but the offset the filter
+//    sees is also g times the error of the pitch that projects gravity out of the accelerometer,
+//    and that pitch's reference cannot see a grade that changes slowly (a long hill: the grade
+//    moves less in a few seconds than the body pitches on its springs). While the GPS
+//    innovations stay offset to one side (InnovationMonitor), the offset is moving faster than
+//    the model says: the bias's random walk is then kBiasDriftBoost times larger in variance.
 // Stopped car: below min_speed no new road is measured (stopped()); the distance stops only
 // once the speed is near zero (standing: below kStandingEnterFraction * min_speed, until above
 // kStandingLeaveFraction * min_speed), and while standing the GPS update is a zero-velocity
@@ -16,12 +22,21 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/innovation_monitor.hpp"
 #include "core/params.hpp"
 
 namespace roadprofile {
 
 constexpr double kStandingEnterFraction = 0.1;
 constexpr double kStandingLeaveFraction = 0.2;
+// The GPS innovations' mean over kInnovationTimeConstantS (10 samples at 5 Hz: a standard
+// deviation of 0.23 for a right model) beyond kInnovationThreshold (3 sigma: a false alarm 0.3 %
+// of the time, which would add a little noise to the speed): the bias's random walk grows
+// by kBiasDriftBoost in variance (0.001 -> 0.03 m/s^2 per root second, so that it can follow the
+// 0.015 m/s^3 by which g times a long hill's grade changes at 30 km/h).
+constexpr double kInnovationTimeConstantS = 2.0;
+constexpr double kInnovationThreshold = 0.7;
+constexpr double kBiasDriftBoost = 1000.0;
 
 struct SpeedNoise {
   double gps_speed_sigma_mps = 0.05;
@@ -55,6 +70,8 @@ class SpeedEstimator {
   // smoother must see too.
   double measured_mps() const { return measured_mps_; }
   int64_t utime() const { return t_; }
+  // The GPS says the offset moves faster than the accelerometer's drift (say, a grade changing).
+  bool offset_changing() const { return innovations_.biased(); }
 
  private:
   struct Entry { int64_t utime; double v, pvv, pvb, pbb; };
@@ -79,6 +96,7 @@ class SpeedEstimator {
   int64_t t_ = 0, t_start_ = 0;
   double v_ = 0.0, s_ = 0.0, b_ = 0.0, a_ = 0.0, gps_hold_ = 0.0, measured_mps_ = 0.0;
   double pvv_ = 0.0, pvb_ = 0.0, pbb_ = 0.0;  // covariance of [v, b]
+  InnovationMonitor innovations_{kInnovationTimeConstantS, kInnovationThreshold};
 };
 
 }  // namespace roadprofile

@@ -76,6 +76,7 @@ TravelTrack::Segment SpeedSmoother::smooth_segment(const Recording& rec) const {
   p(0, 0) = kUnknownSpeedSigmaMps * kUnknownSpeedSigmaMps;
   p(1, 1) = noise_.accel_bias_sigma_mps2 * noise_.accel_bias_sigma_mps2;
   size_t g = 0;
+  InnovationMonitor innovations(kInnovationTimeConstantS, kInnovationThreshold);
   for (size_t k = 0; k < n; ++k) {
     const double dt = k == 0 ? 0.0 : (rec.steps[k].utime - rec.steps[k - 1].utime) * 1e-6;
     const double a = rec.steps[k].accel_mps2;
@@ -84,7 +85,7 @@ TravelTrack::Segment SpeedSmoother::smooth_segment(const Recording& rec) const {
     x = f * x + Vector2d(a * dt, 0.0);
     p = f * p * f.transpose();
     p(0, 0) += qa * dt;
-    p(1, 1) += qb * dt;
+    p(1, 1) += qb * dt * (innovations.biased() ? kBiasDriftBoost : 1.0);
     xp[k] = x;
     pp[k] = p;
     // Every GPS sample up to this step's instant (the first step takes the ones before it).
@@ -94,6 +95,7 @@ TravelTrack::Segment SpeedSmoother::smooth_segment(const Recording& rec) const {
       const double z = gps[g].speed_mps + lead * a;
       const double innovation = z - h * x;
       double s = h * p * h.transpose() + r;
+      innovations.add(gps[g].utime, innovation / std::sqrt(s));  // as the causal filter's
       if (innovation * innovation > kGateSigmas * kGateSigmas * s) {
         // Beyond belief (a wheel spin, a GPS step): as the causal filter, believe the GPS; here by
         // opening the speed's variance at this step.

@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/innovation_monitor.hpp"
 #include "core/speed_estimator.hpp"
 #include "core/speed_smoother.hpp"
 
@@ -15,6 +16,7 @@ using namespace roadprofile;
 namespace {
 
 constexpr double kGpsSigma = 0.05;
+constexpr double kGravityMpS2ForTest = 9.80665;
 const SpeedNoise kNoise{kGpsSigma, 0.005, 0.05, 0.001};
 
 // 200 Hz accelerometer (true acceleration + bias), 5 Hz GPS (true speed + noise), for `seconds`.
@@ -205,4 +207,58 @@ TEST(SpeedEstimator, AGpsAPeriodOrMoreLateIsUsedAsWellAsAPromptOne) {
   EXPECT_LT(b2, 0.02);
   EXPECT_NEAR(one_period, prompt, 0.3 * prompt);
   EXPECT_NEAR(later, prompt, 0.3 * prompt);
+}
+
+TEST(InnovationMonitor, WhiteInnovationsRarelyFlagAndAPersistentOffsetDoes) {
+  // GIVEN: 10 min of unit white innovations at 5 Hz, then the same plus an offset of 1.5 sigma.
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n(0.0, 1.0);
+  InnovationMonitor m(kInnovationTimeConstantS, kInnovationThreshold);
+  int flagged = 0, samples = 0;
+  int64_t t = 0;
+  for (; t < 600'000'000; t += 200'000, ++samples) {
+    m.add(t, n(rng));
+    flagged += m.biased();
+  }
+  int flagged_offset = 0, samples_offset = 0;
+  for (const int64_t end = t + 60'000'000; t < end; t += 200'000) {
+    m.add(t, 1.5 + n(rng));
+    if (t > end - 57'000'000) { flagged_offset += m.biased(); ++samples_offset; }
+  }
+  // THEN: the 2 s mean of white unit innovations has a standard deviation of 0.23, so it is
+  // beyond 0.7 (3 sigma) 0.3 % of the time; with the offset, almost always after 3 s.
+  EXPECT_LT(double(flagged) / samples, 0.01);
+  EXPECT_GT(double(flagged_offset) / samples_offset, 0.95);
+}
+
+TEST(SpeedEstimator, AnOffsetThatMovesLikeALongHillsGradeIsFollowed) {
+  // GIVEN: 150 s at 30 km/h with an exact accelerometer but for g times a grade the pitch filters
+  // cannot see: 0 -> 4 % -> 0 as a raised cosine over the drive (as the bench's long hill), and a
+  // 5 Hz GPS 0.1 s late; 5 seeds.
+  const double v0 = 30 / 3.6, duration = 150.0;
+  auto offset = [&](double ts) { return kGravityMpS2ForTest * 0.02 * (1 - std::cos(2 * M_PI * ts / duration)); };
+  double worst = 0.0;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    SpeedEstimator est(true, kNoise, 0.5, 1.0);
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> n(0.0, kGpsSigma);
+    std::vector<std::pair<int64_t, double>> in_flight;
+    std::vector<double> err;
+    const int64_t t0 = 1'000'000;
+    for (int k = 0; k <= static_cast<int>(200 * duration); ++k) {
+      const int64_t t = t0 + k * 5000;
+      est.propagate(t, offset(k * 0.005));
+      if (k % 40 == 0) in_flight.push_back({t, v0 + n(rng)});
+      while (!in_flight.empty() && in_flight.front().first + 100000 <= t) {
+        est.add_gps(in_flight.front().first, in_flight.front().second);
+        in_flight.erase(in_flight.begin());
+      }
+      if (k % 20 == 0) err.push_back(est.distance_m() - v0 * k * 0.005);
+    }
+    // The change of the distance error over 10 m (1.2 s: 12 samples at 10 Hz) after the start.
+    for (size_t i = 50; i + 12 < err.size(); ++i) worst = std::max(worst, std::abs(err[i + 12] - err[i]));
+  }
+  // THEN: the distance drifts less than 12 cm over any 10 m (9 cm). A bias that walks only as
+  // the accelerometer's drift allows (kBiasDriftBoost = 1) lags the offset and drifts 30 cm.
+  EXPECT_LT(worst, 0.12);
 }
