@@ -5,13 +5,13 @@
 //    A GPS sample arrives ~0.1 s late but carries its sample instant: the innovation is taken
 //    against the estimate *at that instant* (kept with its covariance in a short history), and
 //    the correction is carried forward to now through F (speed, bias and distance).
-//  - hold (mode paper): the newest GPS speed, held, integrated.
 //    The bias's random walk is what the accelerometer's drift allows, but the offset the filter
 //    sees is also g times the error of the pitch that projects gravity out of the accelerometer,
 //    and that pitch's reference cannot see a grade that changes slowly (a long hill: the grade
 //    moves less in a few seconds than the body pitches on its springs). While the GPS
 //    innovations stay offset to one side (InnovationMonitor), the offset is moving faster than
 //    the model says: the bias's random walk is then kBiasDriftBoost times larger in variance.
+//  - hold (mode paper): the newest GPS speed, held, integrated.
 // Stopped car: below min_speed no new road is measured (stopped()); the distance stops only
 // once the speed is near zero (standing: below kStandingEnterFraction * min_speed, until above
 // kStandingLeaveFraction * min_speed), and while standing the GPS update is a zero-velocity
@@ -70,8 +70,6 @@ class SpeedEstimator {
   // smoother must see too.
   double measured_mps() const { return measured_mps_; }
   int64_t utime() const { return t_; }
-  // The GPS says the offset moves faster than the accelerometer's drift (say, a grade changing).
-  bool offset_changing() const { return innovations_.biased(); }
 
  private:
   struct Entry { int64_t utime; double v, pvv, pvb, pbb; };
