@@ -15,7 +15,6 @@ class InnovationMonitor {
   // older than the newest one are ignored: the mean is over time).
   void add(int64_t utime, double normalised_innovation);
   bool biased() const { return mean_ > threshold_ || mean_ < -threshold_; }
-  double mean() const { return mean_; }
 
  private:
   double tau_s_, threshold_;

@@ -39,8 +39,7 @@ void SpeedEstimator::propagate(int64_t utime, double accel_x) {
     v_ += a_ * dt;
     // P = F P F^T + Q with F = [[1, -dt], [0, 1]].
     const double qa = noise_.accel_noise_density_mps2_per_rthz * noise_.accel_noise_density_mps2_per_rthz;
-    const double qb = noise_.accel_bias_drift_mps2_per_rts * noise_.accel_bias_drift_mps2_per_rts *
-                      (innovations_.biased() ? kBiasDriftBoost : 1.0);
+    const double qb = bias_walk_variance_rate(noise_, innovations_);
     pvv_ += -2.0 * dt * pvb_ + dt * dt * pbb_ + qa * dt;
     pvb_ += -dt * pbb_;
     pbb_ += qb * dt;
@@ -109,11 +108,14 @@ bool SpeedEstimator::add_gps(int64_t utime, double speed) {
   if (innovation * innovation > kGateSigmas * kGateSigmas * s) {
     // GPS and the integrated accelerometer disagree beyond belief (a wheel spin, a step in the
     // GPS, a fault): believe the GPS and start the speed afresh, keeping the bias.
-    v_ += innovation;
+    auto restart = [&](double* v, double* pvv, double* pvb) {
+      *v += innovation;
+      *pvv = r;
+      *pvb = 0.0;
+    };
+    restart(&v_, &pvv_, &pvb_);
     if (!standing_) s_ += innovation * lag;
-    pvv_ = r;
-    pvb_ = 0.0;
-    for_entries_since(utime, [&](Entry& e) { e.v += innovation; e.pvv = r; e.pvb = 0.0; });
+    for_entries_since(utime, [&](Entry& e) { restart(&e.v, &e.pvv, &e.pvb); });
     return true;
   }
   const double dv = then.pvv / s * innovation, db = then.pvb / s * innovation;

@@ -48,6 +48,14 @@ struct SpeedNoise {
 // The config's noise figures for this model (the causal filter and the offline smoother).
 SpeedNoise speed_noise(const EstimatorParams& e);
 
+// The variance rate of the bias's random walk (m^2/s^5): the accelerometer's drift, or
+// kBiasDriftBoost times it while the GPS innovations are biased. The causal filter and the
+// offline smoother both use it.
+inline double bias_walk_variance_rate(const SpeedNoise& noise, const InnovationMonitor& innovations) {
+  return noise.accel_bias_drift_mps2_per_rts * noise.accel_bias_drift_mps2_per_rts *
+         (innovations.biased() ? kBiasDriftBoost : 1.0);
+}
+
 class SpeedEstimator {
  public:
   SpeedEstimator(bool fused, const SpeedNoise& noise, double min_speed_mps, double history_s);

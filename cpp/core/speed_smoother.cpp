@@ -64,7 +64,6 @@ TravelTrack::Segment SpeedSmoother::smooth_segment(const Recording& rec) const {
   std::stable_sort(gps.begin(), gps.end(), [](const Gps& a, const Gps& b) { return a.utime < b.utime; });
 
   const double qa = noise_.accel_noise_density_mps2_per_rthz * noise_.accel_noise_density_mps2_per_rthz;
-  const double qb = noise_.accel_bias_drift_mps2_per_rts * noise_.accel_bias_drift_mps2_per_rts;
   const double r = noise_.gps_speed_sigma_mps * noise_.gps_speed_sigma_mps;
   using Eigen::Matrix2d;
   using Eigen::Vector2d;
@@ -85,7 +84,7 @@ TravelTrack::Segment SpeedSmoother::smooth_segment(const Recording& rec) const {
     x = f * x + Vector2d(a * dt, 0.0);
     p = f * p * f.transpose();
     p(0, 0) += qa * dt;
-    p(1, 1) += qb * dt * (innovations.biased() ? kBiasDriftBoost : 1.0);
+    p(1, 1) += bias_walk_variance_rate(noise_, innovations) * dt;
     xp[k] = x;
     pp[k] = p;
     // Every GPS sample up to this step's instant (the first step takes the ones before it).
