@@ -5,7 +5,8 @@ same sample's true footprint (SIM_TRUTH at the same utime); the error signal is 
 distance domain to remove wavelengths longer than 20 m (4th-order Butterworth, zero phase, on a
 uniform distance grid), and its RMS is reported, over the whole drive and over the flat 5 m after
 a bump. The bump height error compares the estimated and true bump heights at the same samples.
-Road position: the largest change of the position error over any 10 m of travel.
+Road position: the largest change of the position error over any 10 m of travel, and where that
+worst 10 m starts (a start-up transient and a hill look alike in the figure, not in its place).
 """
 
 from __future__ import annotations
@@ -53,10 +54,25 @@ class LaserScore:
     bump_height_error_mm: float | None
     position_drift_10m_cm: float
     position_error_mean_cm: float
+    position_drift_worst_at_m: float | None = None  # true footprint where the worst 10 m starts
 
 
 def _rms(a):
     return float(np.sqrt(np.mean(np.square(a)))) if len(a) else float("nan")
+
+
+def position_drift_10m(footprint_m: np.ndarray, position_error_m: np.ndarray, window_m: float = 10.0):
+    """(cm, m): the largest change of the position error over any window_m of true travel, and the
+    true footprint distance where that window starts (0.0 and None for less than window_m)."""
+    if footprint_m.size < 3 or footprint_m.max() - footprint_m.min() <= window_m:
+        return 0.0, None
+    o = np.argsort(footprint_m)
+    fx, pe = footprint_m[o], position_error_m[o]
+    j = np.searchsorted(fx, fx + window_m)
+    ok = np.flatnonzero(j < fx.size)
+    change = np.abs(pe[j[ok]] - pe[ok])
+    k = int(np.argmax(change))
+    return float(change[k]) * 100, float(fx[ok[k]])
 
 
 def match_truth(prof: dict, truth: dict):
@@ -91,17 +107,10 @@ def score_laser(prof: dict, truth: dict, sensor_id: str, bump: tuple[float, floa
             est_h = est[on].max() - np.median(est[base])
             true_h = road[on].max() - np.median(road[base])
             bump_err = abs(est_h - true_h) * 1e3
-    # Position: the change of the position error over 10 m of travel.
-    drift = 0.0
-    if foot.size > 2 and foot.max() - foot.min() > 10.0:
-        o = np.argsort(foot)
-        fx, pe = foot[o], pos_err[o]
-        j = np.searchsorted(fx, fx + 10.0)
-        ok = j < fx.size
-        drift = float(np.max(np.abs(pe[j[ok]] - pe[ok]))) * 100 if ok.any() else 0.0
+    drift, drift_at = position_drift_10m(foot, pos_err)
     return LaserScore(sensor_id, int(prof["utime"].size), float(np.mean(prof["valid"])) if prof["valid"].size else 0.0,
                       _rms(hp[body]) * 1e3, _rms(hp_raw[body]) * 1e3, after, after_raw, bump_err, drift,
-                      float(np.mean(pos_err)) * 100 if pos_err.size else float("nan"))
+                      float(np.mean(pos_err)) * 100 if pos_err.size else float("nan"), drift_at)
 
 
 def score_preview(previews, truth_msgs, road=None) -> float | None:
@@ -154,12 +163,13 @@ def score_log(path: str, bump: tuple[float, float] | None = None, road=None,
 
 
 def format_scores(scores: dict) -> str:
-    lines = ["laser     valid  RMS mm  raw RMS  after-bump mm  raw after  bump err mm  pos drift/10m cm"]
+    lines = ["laser     valid  RMS mm  raw RMS  after-bump mm  raw after  bump err mm  pos drift/10m cm  (worst 10 m from)"]
     for s in scores["lasers"].values():
         f = lambda v: "   -  " if v is None else f"{v:7.2f}"  # noqa: E731
         lines.append(f"{s.sensor_id:8s} {100 * s.valid_fraction:5.1f}% {s.rms_mm:7.2f} {s.raw_rms_mm:8.2f}  "
                      f"{f(s.after_bump_rms_mm)}       {f(s.raw_after_bump_rms_mm)}   {f(s.bump_height_error_mm)}"
-                     f"       {s.position_drift_10m_cm:6.2f}")
+                     f"       {s.position_drift_10m_cm:6.2f}"
+                     + ("" if s.position_drift_worst_at_m is None else f"            {s.position_drift_worst_at_m:7.1f} m"))
     if scores.get("preview_rms_mm") is not None:
         lines.append(f"preview RMS (20 m high-passed): {scores['preview_rms_mm']:.2f} mm")
     return "\n".join(lines)

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from roadprofile.scoring import HIGHPASS_WAVELENGTH_M, highpass_distance
+from roadprofile.scoring import HIGHPASS_WAVELENGTH_M, highpass_distance, position_drift_10m
 
 
 def _rms_inside(grid, hp, margin_m=1.0):
@@ -28,3 +28,20 @@ def test_a_short_wave_error_is_kept_at_its_amplitude():
     # THEN: zero phase, |H(5 m)| = 1 / sqrt(1 + (5/20)^8): the RMS of the sine, 0.707 mm
     expected = 1e-3 / np.sqrt(2) / np.sqrt(1 + (5.0 / HIGHPASS_WAVELENGTH_M) ** 8)
     assert abs(_rms_inside(grid, hp) - expected) < 0.01 * expected
+
+
+def test_the_position_drift_is_the_worst_10_m_and_says_where_it_starts():
+    # GIVEN: a position error that is flat except for a 10 cm ramp between 50 and 60 m of
+    # travel, and a 2 cm one between 120 and 125 m
+    x = np.arange(0.0, 200.0, 0.01)
+    e = 0.10 * np.clip((x - 50.0) / 10.0, 0.0, 1.0) + 0.02 * np.clip((x - 120.0) / 5.0, 0.0, 1.0)
+    # WHEN: scored in 10 m windows
+    drift_cm, at_m = position_drift_10m(x, e)
+    # THEN: only the window from 50 m holds the whole first ramp
+    assert abs(drift_cm - 10.0) < 0.01
+    assert abs(at_m - 50.0) < 0.02
+
+
+def test_the_position_drift_of_a_drive_shorter_than_10_m_is_none():
+    x = np.arange(0.0, 8.0, 0.01)
+    assert position_drift_10m(x, 0.01 * x) == (0.0, None)
