@@ -64,6 +64,8 @@ estimator:
   gps_speed_sigma_mps: 0.05               # speed Kalman filter: GPS speed noise (1 sigma)
   accel_noise_density_mps2_per_rthz: 0.005 # x accelerometer noise incl. pitch errors (2x ADXL327)
   accel_bias_sigma_mps2: 0.05              # x accelerometer bias at start (1 sigma)
+  accel_bias_outlier_sigma_mps2: 0.3       # ... unless the IMU is mounted off in pitch (1 deg: 0.17)
+  accel_bias_outlier_probability: 0.1      # how often that is so (0: trust the 1 sigma above)
   accel_bias_drift_mps2_per_rts: 0.001    # its random walk
   max_speed_sigma_mps: 0.06               # profile points valid once speed is known this well
   min_speed_mps: 0.5                      # below this the car counts as standing: no new road
@@ -88,6 +90,7 @@ simulation:
   accel_bias_std_mps2: 0.05
   accel_bias_drift_mps2_per_rts: 0.0005
   accel_quantisation_mps2: 0.007              # 16-bit ADC over +-10 V at 420 mV/g
+  imu_pitch_misalignment_deg: 0.0             # IMU case pitched against the body (nose down +)
   gyro_noise_density_radps_per_rthz: 0.0002   # YRS3 class (assumed)
   gyro_bias_std_radps: 0.0017
   gyro_bias_drift_radps_per_rts: 0.00002

@@ -5,6 +5,7 @@ add_library(rp_core STATIC
   core/beam_geometry.cpp
   core/innovation_monitor.cpp
   core/speed_estimator.cpp
+  core/speed_mixture.cpp
   core/speed_smoother.cpp
   core/suspension_model.cpp
   core/body_motion.cpp

@@ -153,6 +153,8 @@ void read_estimator(MapReader r, EstimatorParams* e) {
   r.read("gps_speed_sigma_mps", &e->gps_speed_sigma_mps);
   r.read("accel_noise_density_mps2_per_rthz", &e->accel_noise_density_mps2_per_rthz);
   r.read("accel_bias_sigma_mps2", &e->accel_bias_sigma_mps2);
+  r.read("accel_bias_outlier_sigma_mps2", &e->accel_bias_outlier_sigma_mps2);
+  r.read("accel_bias_outlier_probability", &e->accel_bias_outlier_probability);
   r.read("accel_bias_drift_mps2_per_rts", &e->accel_bias_drift_mps2_per_rts);
   r.read("max_speed_sigma_mps", &e->max_speed_sigma_mps);
   r.read("min_speed_mps", &e->min_speed_mps);
@@ -261,6 +263,8 @@ std::string to_yaml(const SystemConfig& c, const std::string& extra_comment) {
     << "  gps_speed_sigma_mps: " << e.gps_speed_sigma_mps << "\n"
     << "  accel_noise_density_mps2_per_rthz: " << e.accel_noise_density_mps2_per_rthz << "\n"
     << "  accel_bias_sigma_mps2: " << e.accel_bias_sigma_mps2 << "\n"
+    << "  accel_bias_outlier_sigma_mps2: " << e.accel_bias_outlier_sigma_mps2 << "\n"
+    << "  accel_bias_outlier_probability: " << e.accel_bias_outlier_probability << "\n"
     << "  accel_bias_drift_mps2_per_rts: " << e.accel_bias_drift_mps2_per_rts << "\n"
     << "  max_speed_sigma_mps: " << e.max_speed_sigma_mps << "\n"
     << "  min_speed_mps: " << e.min_speed_mps << "\n"

@@ -71,7 +71,7 @@ bool Estimator::monotonic(int64_t utime, int64_t* last, int* backwards_run) {
 }
 
 void Estimator::restart(int64_t utime) {
-  speed_ = SpeedEstimator(!paper_, speed_noise(config_.estimator), config_.estimator.min_speed_mps,
+  speed_ = SpeedMixture(!paper_, speed_noise(config_.estimator), config_.estimator.min_speed_mps,
                           std::max(1.0, 2.0 * config_.estimator.reorder_window_s));
   paper_motion_ = PaperBodyMotion(config_.estimator);
   complementary_ = ComplementaryBodyMotion(config_.estimator, config_.vehicle, 1.0 / config_.sensors.rate_hz);

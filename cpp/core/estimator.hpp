@@ -19,7 +19,7 @@
 #include "core/params.hpp"
 #include "core/preview_map.hpp"
 #include "core/samples.hpp"
-#include "core/speed_estimator.hpp"
+#include "core/speed_mixture.hpp"
 #include "core/speed_smoother.hpp"
 
 namespace roadprofile {
@@ -89,7 +89,7 @@ class Estimator {
   double gyro_bias_radps() const { return complementary_.gyro_bias_radps(); }
   // Internals for tools and tests (complementary mode).
   const ComplementaryBodyMotion& complementary_motion() const { return complementary_; }
-  const SpeedEstimator& speed_estimator() const { return speed_; }
+  const SpeedMixture& speed_estimator() const { return speed_; }
 
  private:
   void process_inertial(const ImuSample& imu, const CornerAccelSample* corner);
@@ -102,7 +102,7 @@ class Estimator {
   int64_t period_us_;
   std::vector<LaserMount> mounts_;
   double corner_weight_;  // weight of the corners' CG estimate against the IMU's (equal sensors)
-  SpeedEstimator speed_;
+  SpeedMixture speed_;
   PaperBodyMotion paper_motion_;
   ComplementaryBodyMotion complementary_;
   BodyHistory history_;

@@ -57,6 +57,7 @@ std::string validate(const SystemConfig& c) {
       {"estimator.gps_speed_sigma_mps", c.estimator.gps_speed_sigma_mps},
       {"estimator.accel_noise_density_mps2_per_rthz", c.estimator.accel_noise_density_mps2_per_rthz},
       {"estimator.accel_bias_sigma_mps2", c.estimator.accel_bias_sigma_mps2},
+      {"estimator.accel_bias_outlier_sigma_mps2", c.estimator.accel_bias_outlier_sigma_mps2},
       {"estimator.accel_bias_drift_mps2_per_rts", c.estimator.accel_bias_drift_mps2_per_rts},
       {"estimator.max_speed_sigma_mps", c.estimator.max_speed_sigma_mps},
       {"estimator.min_speed_mps", c.estimator.min_speed_mps},
@@ -73,6 +74,8 @@ std::string validate(const SystemConfig& c) {
     return "vehicle.cg_to_front_axle_m must be smaller than vehicle.wheelbase_m";
   if (!(v.tyre_damping_nspm >= 0.0)) return "vehicle.tyre_damping_nspm must be >= 0";
   if (c.sensors.speed_latency_s < 0.0) return "sensors.speed_latency_s must be >= 0";
+  if (!(c.estimator.accel_bias_outlier_probability >= 0.0 && c.estimator.accel_bias_outlier_probability < 1.0))
+    return "estimator.accel_bias_outlier_probability must be in [0, 1) (0: no wide component)";
   if (c.estimator.reorder_window_s < 0.25)
     return "estimator.reorder_window_s must be at least 0.25 s (GPS speed arrives ~0.1 s late)";
   if (c.estimator.heave_highpass_min_hz > c.estimator.heave_highpass_max_hz)

@@ -69,6 +69,8 @@ struct EstimatorParams {
   double gps_speed_sigma_mps = 0.05;
   double accel_noise_density_mps2_per_rthz = 0.005;
   double accel_bias_sigma_mps2 = 0.05;
+  double accel_bias_outlier_sigma_mps2 = 0.3;
+  double accel_bias_outlier_probability = 0.1;
   double accel_bias_drift_mps2_per_rts = 0.001;
   // Profile points are valid once the speed is known this well (1 sigma): before that their
   // position along the path is not trustworthy.

@@ -11,7 +11,7 @@ constexpr double kGateSigmas = 5.0;  // innovation gate of the GPS update
 
 SpeedNoise speed_noise(const EstimatorParams& e) {
   return {e.gps_speed_sigma_mps, e.accel_noise_density_mps2_per_rthz, e.accel_bias_sigma_mps2,
-          e.accel_bias_drift_mps2_per_rts};
+          e.accel_bias_drift_mps2_per_rts, e.accel_bias_outlier_sigma_mps2, e.accel_bias_outlier_probability};
 }
 
 SpeedEstimator::SpeedEstimator(bool fused, const SpeedNoise& noise, double min_speed, double history_s)
@@ -84,6 +84,7 @@ bool SpeedEstimator::add_gps(int64_t utime, double speed) {
   // start. Standing, the measurement is zero velocity.
   if (fused_ && have_gps_ && standing_ && speed <= kStandingLeaveFraction * min_speed_) speed = 0.0;
   measured_mps_ = speed;
+  log_likelihood_ = 0.0;
   const double r = noise_.gps_speed_sigma_mps * noise_.gps_speed_sigma_mps;
   if (!have_gps_) {
     have_gps_ = true;
@@ -104,6 +105,7 @@ bool SpeedEstimator::add_gps(int64_t utime, double speed) {
   const double innovation = speed - then.v;
   const double s = then.pvv + r;
   const double lag = std::max(0.0, (t_ - utime) * 1e-6);
+  log_likelihood_ = -0.5 * (innovation * innovation / s + std::log(2.0 * M_PI * s));
   if (!standing_) innovations_.add(utime, innovation / std::sqrt(s));
   if (innovation * innovation > kGateSigmas * kGateSigmas * s) {
     // GPS and the integrated accelerometer disagree beyond belief (a wheel spin, a step in the

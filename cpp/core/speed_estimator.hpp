@@ -43,6 +43,9 @@ struct SpeedNoise {
   double accel_noise_density_mps2_per_rthz = 0.005;
   double accel_bias_sigma_mps2 = 0.05;
   double accel_bias_drift_mps2_per_rts = 0.001;
+  // The prior's wide component (speed_mixture.hpp): its sigma, and its probability (0: none).
+  double accel_bias_outlier_sigma_mps2 = 0.3;
+  double accel_bias_outlier_probability = 0.0;
 };
 
 // The config's noise figures for this model (the causal filter and the offline smoother).
@@ -78,6 +81,9 @@ class SpeedEstimator {
   // smoother must see too.
   double measured_mps() const { return measured_mps_; }
   int64_t utime() const { return t_; }
+  // log p(z) of the last GPS update's measurement under this filter's prediction (0 for the
+  // first sample, which initialises the speed, and for mode paper).
+  double last_log_likelihood() const { return log_likelihood_; }
 
  private:
   struct Entry { int64_t utime; double v, pvv, pvb, pbb; };
@@ -100,7 +106,7 @@ class SpeedEstimator {
   size_t head_ = 0, count_ = 0;
   bool have_gps_ = false, started_ = false, stopped_ = true, standing_ = false;
   int64_t t_ = 0, t_start_ = 0;
-  double v_ = 0.0, s_ = 0.0, b_ = 0.0, a_ = 0.0, gps_hold_ = 0.0, measured_mps_ = 0.0;
+  double v_ = 0.0, s_ = 0.0, b_ = 0.0, a_ = 0.0, gps_hold_ = 0.0, measured_mps_ = 0.0, log_likelihood_ = 0.0;
   double pvv_ = 0.0, pvb_ = 0.0, pbb_ = 0.0;  // covariance of [v, b]
   InnovationMonitor innovations_{kInnovationTimeConstantS, kInnovationThreshold};
 };

@@ -94,6 +94,7 @@ void bind_estimator(py::module_& m) {
       .def_property_readonly("distance_m", [](const Estimator& e) { return e.speed_estimator().distance_m(); })
       .def_property_readonly("accel_bias_mps2", [](const Estimator& e) { return e.speed_estimator().accel_bias_mps2(); })
       .def_property_readonly("speed_sigma_mps", [](const Estimator& e) { return e.speed_estimator().speed_sigma_mps(); })
+      .def_property_readonly("speed_wide_weight", [](const Estimator& e) { return e.speed_estimator().wide_weight(); })
       .def_property_readonly("laser_ids", [](const Estimator& e) {
         std::vector<std::string> ids;
         for (const LaserParams& l : e.config().lasers) ids.push_back(l.sensor_id);

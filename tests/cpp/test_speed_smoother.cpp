@@ -10,6 +10,7 @@
 #include "core/innovation_monitor.hpp"
 #include "core/speed_estimator.hpp"
 #include "core/speed_smoother.hpp"
+#include "constant_speed_drive.hpp"
 
 using namespace roadprofile;
 
@@ -41,28 +42,6 @@ void feed(const Drive& d, double seconds, unsigned seed, SpeedSmoother* sm, Spee
       sm->add_gps(t, z);
       if (causal) causal->add_gps(t, z);
     }
-  }
-}
-
-// The causal filter at constant speed v0 for `seconds`: 200 Hz accelerometer reading
-// accel(t) (gravity removed), 5 Hz GPS (v0 + noise) delivered latency_us after its instant.
-// on_step(k, est) after each step; on_gps(utime, used) after each GPS sample is delivered.
-template <class Accel, class OnStep, class OnGps>
-void drive_at_constant_speed(SpeedEstimator* est, double v0, double seconds, int64_t latency_us, unsigned seed,
-                             Accel accel, OnStep on_step, OnGps on_gps) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> n(0.0, kGpsSigma);
-  std::vector<std::pair<int64_t, double>> in_flight;
-  const int64_t t0 = 1'000'000;
-  for (int k = 0; k <= static_cast<int>(200 * seconds); ++k) {
-    const int64_t t = t0 + k * 5000;
-    est->propagate(t, accel(k * 0.005));
-    if (k % 40 == 0) in_flight.push_back({t, v0 + n(rng)});
-    while (!in_flight.empty() && in_flight.front().first + latency_us <= t) {
-      on_gps(in_flight.front().first, est->add_gps(in_flight.front().first, in_flight.front().second));
-      in_flight.erase(in_flight.begin());
-    }
-    on_step(k, *est);
   }
 }
 
@@ -201,7 +180,7 @@ TEST(SpeedEstimator, AGpsAPeriodOrMoreLateIsUsedAsWellAsAPromptOne) {
     for (unsigned seed = 1; seed <= 10; ++seed) {
       SpeedEstimator est(true, kNoise, 0.5, 1.0);
       drive_at_constant_speed(
-          &est, 30 / 3.6, 20.0, latency_us, seed, [](double) { return 0.0; },
+          &est, 30 / 3.6, 20.0, latency_us, seed, kGpsSigma, [](double) { return 0.0; },
           [&](int k, const SpeedEstimator& e) {
             if (k > 200 * 5) *worst_bias = std::max(*worst_bias, std::abs(e.accel_bias_mps2()));
           },
@@ -257,7 +236,7 @@ TEST(SpeedEstimator, AnOffsetThatMovesLikeALongHillsGradeIsFollowed) {
     SpeedEstimator est(true, kNoise, 0.5, 1.0);
     std::vector<double> err;
     drive_at_constant_speed(
-        &est, v0, duration, 100000, seed, offset,
+        &est, v0, duration, 100000, seed, kGpsSigma, offset,
         [&](int k, const SpeedEstimator& e) { if (k % 20 == 0) err.push_back(e.distance_m() - v0 * k * 0.005); },
         [](int64_t, bool) {});
     // The change of the distance error over 10 m (1.2 s: 12 samples at 10 Hz) after the start.

@@ -58,6 +58,10 @@ SCENARIOS = {
     "bump 30 km/h, 10 Hz GPS": (["--road", "bump", "--speed-kph", "30"], BUMP,
                                 dict(after_bump_rms_mm=0.8, bump_height_error_mm=0.5, position_drift_10m_cm=4),
                                 {}, {"speed_rate_hz": 10.0}),
+    # Robustness: the IMU's case pitched 1 deg against the body (plant only): its x accelerometer
+    # reads 0.17 m/s^2 more, 3.4 sigma of the estimator's narrow offset prior (speed_mixture.hpp).
+    "bump 30 km/h, IMU pitched 1 deg": (["--road", "bump", "--speed-kph", "30"], BUMP, dict(position_drift_10m_cm=4),
+                                        {}, {}, {"imu_pitch_misalignment_deg": 1.0}),
     "ideal bump 30 km/h": (["--road", "bump", "--speed-kph", "30", "--ideal"], BUMP, dict(rms_mm=0.1, after_bump_rms_mm=0.1)),
     "ideal ISO C 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal"], None, dict(rms_mm=0.1)),
 }
@@ -96,13 +100,16 @@ def config_with(workdir: Path, config: str | None, values: dict) -> str:
 
 
 def run_case(workdir: Path, name: str, args: list[str], seed: int, bump, config: str | None, plant_factors=None,
-             both_values=None):
+             both_values=None, plant_values=None):
     log = workdir / f"{abs(hash(name))}_{seed}.lcmlog"
     cmd = [sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", str(log), "--seed", str(seed),
            "--bump-at-m", str(BUMP_AT_M), *args]
     if both_values:
         config = config_with(workdir, config, both_values)
     plant_config = scaled_vehicle_config(workdir, config, plant_factors) if plant_factors else config
+    if plant_values:
+        plant_config = edited_config(workdir, plant_config, "plant_" + "_".join(f"{k}={v}" for k, v in plant_values.items())
+                                     + ".yaml", {k: (lambda old, v=v: v) for k, v in plant_values.items()})
     if plant_config:
         cmd += ["--config", plant_config]
     subprocess.run(cmd, check=True)
@@ -197,9 +204,10 @@ def main(argv=None):
             args, bump, _, *extra = SCENARIOS[name]
             plant = extra[0] if len(extra) > 0 else None
             both = extra[1] if len(extra) > 1 else None
+            plant_values = extra[2] if len(extra) > 2 else None
             results[name] = []
             for seed in range(a.first_seed, a.first_seed + a.seeds):
-                results[name].append(run_case(Path(tmp), name, args, seed, bump, a.config, plant, both))
+                results[name].append(run_case(Path(tmp), name, args, seed, bump, a.config, plant, both, plant_values))
                 print(f"  {name}: seed {seed} done ({time.monotonic() - t0:.0f} s)", file=sys.stderr)
     table = summarise(results)
     print(format_table(table, a.seeds))

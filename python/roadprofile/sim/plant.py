@@ -82,6 +82,7 @@ class Plant:
         acc = dict(noise_density=s.accel_noise_density_mps2_per_rthz, bias_std=s.accel_bias_std_mps2,
                    drift_per_rts=s.accel_bias_drift_mps2_per_rts, quantisation=s.accel_quantisation_mps2)
         self.imu_accel = NoisyChannel(rng, self.rate_hz, (3,), **acc)
+        self.imu_pitch_rad = np.deg2rad(s.imu_pitch_misalignment_deg)
         self.imu_gyro = NoisyChannel(rng, self.rate_hz, (3,), noise_density=s.gyro_noise_density_radps_per_rthz,
                                      bias_std=s.gyro_bias_std_radps, drift_per_rts=s.gyro_bias_drift_radps_per_rts,
                                      quantisation=s.gyro_quantisation_radps)
@@ -127,7 +128,9 @@ class Plant:
         ct, st = np.cos(th), np.sin(th)
         f_x = a_x * ct - (zdd + GRAVITY_MPS2) * st
         f_z = a_x * st + (zdd + GRAVITY_MPS2) * ct
-        accel = np.stack([f_x, np.zeros(n), f_z], axis=1)
+        # The IMU's own axes, pitched by its misalignment against the body's.
+        cm, sm = np.cos(self.imu_pitch_rad), np.sin(self.imu_pitch_rad)
+        accel = np.stack([f_x * cm - f_z * sm, np.zeros(n), f_x * sm + f_z * cm], axis=1)
         gyro = np.stack([np.zeros(n), q, np.zeros(n)], axis=1)
         c["imu_accel_mps2"] = self.imu_accel.apply(accel)
         c["imu_gyro_radps"] = self.imu_gyro.apply(gyro)

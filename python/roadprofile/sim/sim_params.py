@@ -27,6 +27,10 @@ class SimParams:
     accel_bias_drift_mps2_per_rts: float = 0.0005  # slow thermal random walk, assumption
     # 16-bit ADC over +-10 V (dSpace) at the ADXL327's 420 mV/g: 0.73 mg per count.
     accel_quantisation_mps2: float = 0.007
+    # The IMU's case pitched against the body (nose down positive), as mounted: its x
+    # accelerometer reads g sin(angle) more (1 deg: 0.17 m/s^2), which no datasheet bias includes.
+    # Default 0: the estimator's config assumes a level mount (its wide offset prior covers this).
+    imu_pitch_misalignment_deg: float = 0.0
     # Gyro: Bosch YRS3 class automotive MEMS rate sensor (assumed 0.011 deg/s/rtHz, 0.1 deg/s bias).
     gyro_noise_density_radps_per_rthz: float = 0.0002
     gyro_bias_std_radps: float = 0.0017

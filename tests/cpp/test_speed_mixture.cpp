@@ -1,0 +1,98 @@
+// The Gaussian-sum speed filter (speed_mixture.hpp): one Kalman filter without a wide component,
+// and an accelerometer offset far outside the narrow prior learnt from the start.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <type_traits>
+#include <vector>
+
+#include "constant_speed_drive.hpp"
+#include "core/speed_estimator.hpp"
+#include "core/speed_mixture.hpp"
+
+using namespace roadprofile;
+
+namespace {
+
+constexpr double kGpsSigma = 0.05;
+constexpr double kV0 = 30 / 3.6;
+constexpr int64_t kLatencyUs = 100000;
+
+SpeedNoise noise(double outlier_probability) {
+  SpeedNoise n{kGpsSigma, 0.005, 0.05, 0.001};
+  n.accel_bias_outlier_sigma_mps2 = 0.3;
+  n.accel_bias_outlier_probability = outlier_probability;
+  return n;
+}
+
+struct StartDrift {
+  double worst_10m_drift_m = 0.0;  // over the first 5 s
+  double wide_weight_at_3s = 0.0;
+};
+
+// 5 s at 30 km/h with an accelerometer reading a constant offset; the distance error's worst
+// change over 10 m (1.2 s).
+template <class Filter>
+StartDrift drive(Filter* f, double offset_mps2, unsigned seed) {
+  std::vector<double> err;
+  StartDrift r;
+  drive_at_constant_speed(
+      f, kV0, 5.0, kLatencyUs, seed, kGpsSigma, [&](double) { return offset_mps2; },
+      [&](int k, const Filter& e) {
+        if (k % 20 == 0) err.push_back(e.distance_m() - kV0 * k * 0.005);
+        if constexpr (std::is_same_v<Filter, SpeedMixture>) {
+          if (k == 600) r.wide_weight_at_3s = e.wide_weight();
+        }
+      },
+      [](int64_t, bool) {});
+  for (size_t i = 0; i + 12 < err.size(); ++i)
+    r.worst_10m_drift_m = std::max(r.worst_10m_drift_m, std::abs(err[i + 12] - err[i]));
+  return r;
+}
+
+}  // namespace
+
+TEST(SpeedMixture, WithoutAWideComponentItIsTheKalmanFilter) {
+  SpeedMixture mixture(true, noise(0.0), 0.5, 1.0);
+  SpeedEstimator single(true, noise(0.0), 0.5, 1.0);
+  const StartDrift a = drive(&mixture, 0.03, 1), b = drive(&single, 0.03, 1);
+  EXPECT_EQ(a.worst_10m_drift_m, b.worst_10m_drift_m);
+  EXPECT_EQ(mixture.distance_m(), single.distance_m());
+  EXPECT_EQ(mixture.wide_weight(), 0.0);
+}
+
+TEST(SpeedMixture, AnOffsetFarOutsideTheNarrowPriorIsLearntFromTheStart) {
+  // GIVEN: an x accelerometer offset of 0.3 m/s^2 (6 sigma of the narrow 0.05 prior: an IMU
+  // pitched 1.5 deg), 5 seeds of GPS noise
+  double mixture_worst = 0.0, narrow_worst = 0.0, weight_least = 1.0;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    SpeedMixture mixture(true, noise(0.1), 0.5, 1.0);
+    SpeedEstimator narrow(true, noise(0.0), 0.5, 1.0);
+    const StartDrift m = drive(&mixture, 0.3, seed), n = drive(&narrow, 0.3, seed);
+    mixture_worst = std::max(mixture_worst, m.worst_10m_drift_m);
+    narrow_worst = std::max(narrow_worst, n.worst_10m_drift_m);
+    weight_least = std::min(weight_least, m.wide_weight_at_3s);
+  }
+  // THEN: the GPS innovations have moved the weight to the wide filter within 3 s, and the worst
+  // 10 m of the start drifts less than with the narrow filter alone
+  EXPECT_GT(weight_least, 0.9);
+  EXPECT_LT(mixture_worst, 0.75 * narrow_worst);
+}
+
+TEST(SpeedMixture, AnOffsetInsideTheNarrowPriorKeepsTheNarrowFilter) {
+  // GIVEN: an offset of 0.03 m/s^2, well inside the narrow prior
+  double weight_most = 0.0, mixture_worst = 0.0, narrow_worst = 0.0;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    SpeedMixture mixture(true, noise(0.1), 0.5, 1.0);
+    SpeedEstimator narrow(true, noise(0.0), 0.5, 1.0);
+    const StartDrift m = drive(&mixture, 0.03, seed), n = drive(&narrow, 0.03, seed);
+    weight_most = std::max(weight_most, m.wide_weight_at_3s);
+    mixture_worst = std::max(mixture_worst, m.worst_10m_drift_m);
+    narrow_worst = std::max(narrow_worst, n.worst_10m_drift_m);
+  }
+  // THEN: the wide filter loses weight (it predicts the same GPS with more spread), and the
+  // drift is the narrow filter's within 1 cm
+  EXPECT_LT(weight_most, 0.1);
+  EXPECT_LT(std::abs(mixture_worst - narrow_worst), 0.01);
+}
