@@ -63,7 +63,8 @@ estimator:
                                           # longitudinal acceleration with this time constant
   gps_speed_sigma_mps: 0.05               # speed Kalman filter: GPS speed noise (1 sigma)
   accel_noise_density_mps2_per_rthz: 0.005 # x accelerometer noise incl. pitch errors (2x ADXL327)
-  accel_bias_sigma_mps2: 0.05              # x accelerometer bias at start (1 sigma)
+  accel_x_offset_mps2: 0.0                 # x accelerometer offset at start (roadprofile-calibrate measures it)
+  accel_bias_sigma_mps2: 0.05              # its uncertainty: the bias at start (1 sigma)
   accel_bias_outlier_sigma_mps2: 0.3       # ... unless the IMU is mounted off in pitch (1 deg: 0.17)
   accel_bias_outlier_probability: 0.1      # how often that is so (0: trust the 1 sigma above)
   accel_bias_drift_mps2_per_rts: 0.001    # its random walk

@@ -89,6 +89,9 @@ PassData extract_pass(const SystemConfig& config, const std::string& path, int l
   resolve(true);
   if (good_end < size) out.damaged_at_byte = good_end;
   out.mean_speed_mps = out.laser2.empty() ? 0.0 : speed_sum / static_cast<double>(out.laser2.size());
+  // The speed filter's x accelerometer offset, learnt over the whole pass: the zero-g bias plus g
+  // times the IMU's mounting pitch (on the level road a calibration drive needs).
+  out.accel_x_offset_mps2 = est.speed_estimator().accel_bias_mps2();
   return out;
 }
 

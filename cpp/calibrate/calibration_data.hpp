@@ -23,6 +23,7 @@ struct PassData {
   std::vector<Laser2Sample> laser2;            // valid laser-2 samples with a body state
   size_t laser2_invalid = 0;                   // flagged invalid, out of range, or no body state
   double mean_speed_mps = 0.0;
+  double accel_x_offset_mps2 = 0.0;            // the speed filter's x accelerometer offset at the end
   long damaged_at_byte = -1;                   // the log ended early here, if it did
 };
 

@@ -108,13 +108,23 @@ int main(int argc, char** argv) {
   if (!r.ok) return refuse(r.refusal);
   std::cout << text;
   if (!summary_path.empty()) std::ofstream(summary_path) << text;
-  const SystemConfig calibrated = calibrated_config(config, laser2, r);
+  SystemConfig calibrated = calibrated_config(config, laser2, r);
+  // The x accelerometer's offset (bias plus g times the IMU's mounting pitch), the mean of what
+  // each pass's speed filter learnt: the estimator's prior for it from now on.
+  double offset_sum = 0.0;
+  for (const PassData& p : passes) offset_sum += p.accel_x_offset_mps2;
+  calibrated.estimator.accel_x_offset_mps2 = offset_sum / static_cast<double>(passes.size());
+  char offset_line[160];
+  std::snprintf(offset_line, sizeof offset_line, "x accelerometer offset: %.4f m/s^2 (was %.4f; estimator.accel_x_offset_mps2)\n",
+                calibrated.estimator.accel_x_offset_mps2, config.estimator.accel_x_offset_mps2);
+  std::cout << offset_line;
+  if (!summary_path.empty()) std::ofstream(summary_path, std::ios::app) << offset_line;
   {
     std::ofstream f(out_config);
     if (!f) return refuse("cannot write " + out_config);
     std::string comment = "Calibrated by roadprofile-calibrate from";
     for (const std::string& l : logs) comment += " " + l;
-    comment += "\n" + text;
+    comment += "\n" + text + offset_line;
     f << to_yaml(calibrated, comment);
   }
   std::cout << "calibrated config: " << out_config << "\n";

@@ -152,6 +152,7 @@ void read_estimator(MapReader r, EstimatorParams* e) {
   r.read("pitch_reference_time_constant_s", &e->pitch_reference_time_constant_s);
   r.read("gps_speed_sigma_mps", &e->gps_speed_sigma_mps);
   r.read("accel_noise_density_mps2_per_rthz", &e->accel_noise_density_mps2_per_rthz);
+  r.read("accel_x_offset_mps2", &e->accel_x_offset_mps2);
   r.read("accel_bias_sigma_mps2", &e->accel_bias_sigma_mps2);
   r.read("accel_bias_outlier_sigma_mps2", &e->accel_bias_outlier_sigma_mps2);
   r.read("accel_bias_outlier_probability", &e->accel_bias_outlier_probability);
@@ -262,6 +263,7 @@ std::string to_yaml(const SystemConfig& c, const std::string& extra_comment) {
     << "  pitch_reference_time_constant_s: " << e.pitch_reference_time_constant_s << "\n"
     << "  gps_speed_sigma_mps: " << e.gps_speed_sigma_mps << "\n"
     << "  accel_noise_density_mps2_per_rthz: " << e.accel_noise_density_mps2_per_rthz << "\n"
+    << "  accel_x_offset_mps2: " << e.accel_x_offset_mps2 << "\n"
     << "  accel_bias_sigma_mps2: " << e.accel_bias_sigma_mps2 << "\n"
     << "  accel_bias_outlier_sigma_mps2: " << e.accel_bias_outlier_sigma_mps2 << "\n"
     << "  accel_bias_outlier_probability: " << e.accel_bias_outlier_probability << "\n"

@@ -68,6 +68,7 @@ struct EstimatorParams {
   // Speed Kalman filter: what the estimator assumes of its sensors.
   double gps_speed_sigma_mps = 0.05;
   double accel_noise_density_mps2_per_rthz = 0.005;
+  double accel_x_offset_mps2 = 0.0;  // the offset's prior mean (roadprofile-calibrate measures it)
   double accel_bias_sigma_mps2 = 0.05;
   double accel_bias_outlier_sigma_mps2 = 0.3;
   double accel_bias_outlier_probability = 0.1;

@@ -10,8 +10,9 @@ constexpr double kGateSigmas = 5.0;  // innovation gate of the GPS update
 }
 
 SpeedNoise speed_noise(const EstimatorParams& e) {
-  return {e.gps_speed_sigma_mps, e.accel_noise_density_mps2_per_rthz, e.accel_bias_sigma_mps2,
-          e.accel_bias_drift_mps2_per_rts, e.accel_bias_outlier_sigma_mps2, e.accel_bias_outlier_probability};
+  return {e.gps_speed_sigma_mps,           e.accel_noise_density_mps2_per_rthz, e.accel_bias_sigma_mps2,
+          e.accel_bias_drift_mps2_per_rts, e.accel_bias_outlier_sigma_mps2,     e.accel_bias_outlier_probability,
+          e.accel_x_offset_mps2};
 }
 
 SpeedEstimator::SpeedEstimator(bool fused, const SpeedNoise& noise, double min_speed, double history_s)
@@ -91,6 +92,7 @@ bool SpeedEstimator::add_gps(int64_t utime, double speed) {
     v_ = speed;
     pvv_ = r;
     pvb_ = 0.0;
+    b_ = noise_.accel_bias_mean_mps2;
     pbb_ = noise_.accel_bias_sigma_mps2 * noise_.accel_bias_sigma_mps2;
     // The first speed arrives late: assume it held since the estimator started, so distance
     // counts from the start and not from this arrival.

@@ -46,6 +46,8 @@ struct SpeedNoise {
   // The prior's wide component (speed_mixture.hpp): its sigma, and its probability (0: none).
   double accel_bias_outlier_sigma_mps2 = 0.3;
   double accel_bias_outlier_probability = 0.0;
+  // The prior's mean (the config's accel_x_offset_mps2), for both components.
+  double accel_bias_mean_mps2 = 0.0;
 };
 
 // The config's noise figures for this model (the causal filter and the offline smoother).

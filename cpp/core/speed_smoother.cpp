@@ -70,7 +70,7 @@ TravelTrack::Segment SpeedSmoother::smooth_segment(const Recording& rec) const {
   std::vector<Vector2d> xf(n), xp(n);
   std::vector<Matrix2d> pf(n), pp(n);
 
-  Vector2d x(gps.front().speed_mps, 0.0);
+  Vector2d x(gps.front().speed_mps, noise_.accel_bias_mean_mps2);
   Matrix2d p = Matrix2d::Zero();
   p(0, 0) = kUnknownSpeedSigmaMps * kUnknownSpeedSigmaMps;
   p(1, 1) = noise_.accel_bias_sigma_mps2 * noise_.accel_bias_sigma_mps2;

@@ -96,3 +96,16 @@ TEST(SpeedMixture, AnOffsetInsideTheNarrowPriorKeepsTheNarrowFilter) {
   EXPECT_LT(weight_most, 0.1);
   EXPECT_LT(std::abs(mixture_worst - narrow_worst), 0.01);
 }
+
+TEST(SpeedMixture, AnOffsetThatThePriorMeanKnowsIsNoSurprise) {
+  // GIVEN: the 0.3 m/s^2 offset, and the config's accel_x_offset_mps2 (the prior's mean) set to
+  // it, as roadprofile-calibrate writes it
+  SpeedNoise known = noise(0.1);
+  known.accel_bias_mean_mps2 = 0.3;
+  for (unsigned seed = 1; seed <= 3; ++seed) {
+    SpeedMixture with_mean(true, known, 0.5, 1.0), no_offset(true, noise(0.1), 0.5, 1.0);
+    const StartDrift a = drive(&with_mean, 0.3, seed), b = drive(&no_offset, 0.0, seed);
+    // THEN: the start is that of an accelerometer without an offset (to rounding)
+    EXPECT_NEAR(a.worst_10m_drift_m, b.worst_10m_drift_m, 1e-6);
+  }
+}

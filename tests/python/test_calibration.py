@@ -84,6 +84,32 @@ def test_calibrated_config_loads_and_records_the_solution(bin_dir, sim_log, pert
     assert "Calibrated by roadprofile-calibrate" in (tmp_path / "calibrated.yaml").read_text()
 
 
+def test_the_calibrated_config_carries_the_imus_mounting_pitch_as_x_accelerometer_offset(bin_dir, root, perturbed,
+                                                                                        tmp_path):
+    # GIVEN: the same two passes (same seed: the same sensor biases) with the plant's IMU level,
+    # and pitched 1 deg nose down on its mount
+    from roadprofile import _core
+    text = (root / "config" / "paper_halfcar.yaml").read_text()
+    offsets = []
+    for deg in (0.0, 1.0):
+        plant = tmp_path / f"plant{deg}.yaml"
+        plant.write_text(text.replace("imu_pitch_misalignment_deg: 0.0 ", f"imu_pitch_misalignment_deg: {deg} "))
+        logs = []
+        for v in ("20", "40"):
+            logs.append(tmp_path / f"mis{deg}_{v}.lcmlog")
+            subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", str(plant), "--log",
+                            str(logs[-1]), "--road", "bump", "--speed-kph", v, "--seed", "3"], check=True)
+        out = tmp_path / f"cal{deg}"
+        out.mkdir()
+        r, _ = calibrate(bin_dir, perturbed, logs, out)
+        assert r.returncode == 0, r.stderr
+        assert "x accelerometer offset:" in r.stdout
+        offsets.append(_core.read_yaml(str(out / "calibrated.yaml"))["estimator"]["accel_x_offset_mps2"])
+    # THEN: the offsets differ by -g sin(1 deg) = -0.171 m/s^2 (the speed filters' estimates at the
+    # end of each pass: to about 0.01)
+    assert offsets[1] - offsets[0] == pytest.approx(-9.80665 * np.sin(np.radians(1.0)), abs=0.02)
+
+
 def test_one_pass_holds_the_time_offset_and_says_so(bin_dir, sim_log, perturbed, tmp_path):
     logs = [sim_log("cal20_31", "--road", "bump", "--speed-kph", "20", "--seed", "31")]
     r = subprocess.run([str(bin_dir / "roadprofile-calibrate"), "--config", str(perturbed), "--output-config",
