@@ -50,7 +50,7 @@ bool SpeedMixture::add_gps(int64_t utime, double speed_mps) {
     // Bayes on the weights, in logs against the larger one (no underflow).
     const double l0 = filters_[0].last_log_likelihood(), l1 = filters_[1].last_log_likelihood();
     const double top = std::max(l0, l1);
-    double w0 = weight_[0] * std::exp(l0 - top), w1 = weight_[1] * std::exp(l1 - top);
+    const double w0 = weight_[0] * std::exp(l0 - top), w1 = weight_[1] * std::exp(l1 - top);
     weight_ = {w0 / (w0 + w1), w1 / (w0 + w1)};
   }
   follow_distances();

@@ -51,6 +51,26 @@ StartDrift drive(Filter* f, double offset_mps2, unsigned seed) {
   return r;
 }
 
+// The mixture (wide weight 10 %) against the narrow filter alone, on the same 5 seeds.
+struct SeedsCompared {
+  double mixture_worst = 0.0, narrow_worst = 0.0;  // worst 10 m drift over the seeds
+  double weight_least = 1.0, weight_most = 0.0;    // the wide weight at 3 s
+};
+
+SeedsCompared compare_over_seeds(double offset_mps2) {
+  SeedsCompared c;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    SpeedMixture mixture(true, noise(0.1), 0.5, 1.0);
+    SpeedEstimator narrow(true, noise(0.0), 0.5, 1.0);
+    const StartDrift m = drive(&mixture, offset_mps2, seed), n = drive(&narrow, offset_mps2, seed);
+    c.mixture_worst = std::max(c.mixture_worst, m.worst_10m_drift_m);
+    c.narrow_worst = std::max(c.narrow_worst, n.worst_10m_drift_m);
+    c.weight_least = std::min(c.weight_least, m.wide_weight_at_3s);
+    c.weight_most = std::max(c.weight_most, m.wide_weight_at_3s);
+  }
+  return c;
+}
+
 }  // namespace
 
 TEST(SpeedMixture, WithoutAWideComponentItIsTheKalmanFilter) {
@@ -65,36 +85,20 @@ TEST(SpeedMixture, WithoutAWideComponentItIsTheKalmanFilter) {
 TEST(SpeedMixture, AnOffsetFarOutsideTheNarrowPriorIsLearntFromTheStart) {
   // GIVEN: an x accelerometer offset of 0.3 m/s^2 (6 sigma of the narrow 0.05 prior: an IMU
   // pitched 1.5 deg), 5 seeds of GPS noise
-  double mixture_worst = 0.0, narrow_worst = 0.0, weight_least = 1.0;
-  for (unsigned seed = 1; seed <= 5; ++seed) {
-    SpeedMixture mixture(true, noise(0.1), 0.5, 1.0);
-    SpeedEstimator narrow(true, noise(0.0), 0.5, 1.0);
-    const StartDrift m = drive(&mixture, 0.3, seed), n = drive(&narrow, 0.3, seed);
-    mixture_worst = std::max(mixture_worst, m.worst_10m_drift_m);
-    narrow_worst = std::max(narrow_worst, n.worst_10m_drift_m);
-    weight_least = std::min(weight_least, m.wide_weight_at_3s);
-  }
+  const SeedsCompared c = compare_over_seeds(0.3);
   // THEN: the GPS innovations have moved the weight to the wide filter within 3 s, and the worst
   // 10 m of the start drifts less than with the narrow filter alone
-  EXPECT_GT(weight_least, 0.9);
-  EXPECT_LT(mixture_worst, 0.75 * narrow_worst);
+  EXPECT_GT(c.weight_least, 0.9);
+  EXPECT_LT(c.mixture_worst, 0.75 * c.narrow_worst);
 }
 
 TEST(SpeedMixture, AnOffsetInsideTheNarrowPriorKeepsTheNarrowFilter) {
   // GIVEN: an offset of 0.03 m/s^2, well inside the narrow prior
-  double weight_most = 0.0, mixture_worst = 0.0, narrow_worst = 0.0;
-  for (unsigned seed = 1; seed <= 5; ++seed) {
-    SpeedMixture mixture(true, noise(0.1), 0.5, 1.0);
-    SpeedEstimator narrow(true, noise(0.0), 0.5, 1.0);
-    const StartDrift m = drive(&mixture, 0.03, seed), n = drive(&narrow, 0.03, seed);
-    weight_most = std::max(weight_most, m.wide_weight_at_3s);
-    mixture_worst = std::max(mixture_worst, m.worst_10m_drift_m);
-    narrow_worst = std::max(narrow_worst, n.worst_10m_drift_m);
-  }
+  const SeedsCompared c = compare_over_seeds(0.03);
   // THEN: the wide filter loses weight (it predicts the same GPS with more spread), and the
   // drift is the narrow filter's within 1 cm
-  EXPECT_LT(weight_most, 0.1);
-  EXPECT_LT(std::abs(mixture_worst - narrow_worst), 0.01);
+  EXPECT_LT(c.weight_most, 0.1);
+  EXPECT_LT(std::abs(c.mixture_worst - c.narrow_worst), 0.01);
 }
 
 TEST(SpeedMixture, AnOffsetThatThePriorMeanKnowsIsNoSurprise) {
