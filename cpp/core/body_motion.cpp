@@ -40,7 +40,7 @@ void ComplementaryBodyMotion::restart_after_gap() {
 }
 
 bool ComplementaryBodyMotion::warming_up() const {
-  return !offsets_known_ && elapsed_s_ < kWarmupReportTimeConstants * kWarmupTimeConstantS;
+  return !offsets_known_ && elapsed_s_ < kWarmupReportTimeConstants * kWarmupOffsetTimeConstantS;
 }
 
 BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
@@ -111,10 +111,10 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
                   : profile_pitch_.step(q_prev_, q, ref, w_now, w_bias, in.dt_s);
   q_prev_ = q;
 
-  if (offsets_known_)
-    heave_.set_corners_radps(2.0 * M_PI * fc_nominal, wc);
-  else
-    heave_.set_corner_radps(wc);
+  // The offset tracker's corner: nominal after a warm restart (the offset is known), else its own,
+  // slower warm-up (see kWarmupOffsetTimeConstantS).
+  const double warm_offset = offsets_known_ ? 0.0 : std::exp(-elapsed_s_ / kWarmupOffsetTimeConstantS);
+  heave_.set_corners_radps(2.0 * M_PI * (fc_nominal + (kWarmupHeaveCornerHz - fc_nominal) * warm_offset), wc);
   const double c = std::cos(theta), s = std::sin(theta);
   const double a_z = c * in.accel_z_mps2 - s * in.accel_x_mps2 - kGravityMps2;
   const double model_accel = with_braking(model_.heave_accel_mps2(), brake_model_.heave_accel_mps2());

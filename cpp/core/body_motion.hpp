@@ -112,15 +112,26 @@ class ComplementaryBodyMotion {
 
 // Start-up: a filter with a 0.02 Hz corner would take a minute to forget that it started from one
 // noisy sample (as the accelerometer bias) and an unknown gyro bias. So the corners start at
-// kWarmupHeaveCornerHz and kWarmupPitchRateRadps and relax to their configured values with time
-// constant kWarmupTimeConstantS.
-constexpr double kWarmupTimeConstantS = 0.5;
+// kWarmupHeaveCornerHz and kWarmupPitchRateRadps and relax to their configured values.
+// The heave's two parts relax at different rates. The tracker of the vertical accelerometer's
+// offset (the high-pass's mean) averages, and an average needs time: it relaxes with
+// kWarmupOffsetTimeConstantS. The double integrators' corner, and with it the road-level
+// high-pass on the model's input (kRoadLevelCornerRatio times it), relaxes with the shorter
+// kWarmupTimeConstantS. Why: while the road-level corner is fast it also removes the road's
+// body-mode waves (1-1.5 Hz) from the model's input, so the model misses the body's response and
+// the heave takes it from the fast-cornered integrators, with their phase error. With one time
+// constant of 0.5 s for both, ideal sensors on the ISO C road gave 0.7-0.9 mm in the first two
+// seconds (RMS 0.13 mm over 200 m, worst seed 0.32; 0.09 and 0.16 with these). Both parts at
+// 0.3 s instead put the offset's start-up error into the heave: bump height errors of 0.8 mm
+// at 30 km/h, against 0.2.
+constexpr double kWarmupTimeConstantS = 0.3;
+constexpr double kWarmupOffsetTimeConstantS = 0.9;
 // The gyro bias takes longer to learn than the accelerometers' start level: its own warm-up.
 constexpr double kWarmupPitchTimeConstantS = 2.0;
 constexpr double kWarmupHeaveCornerHz = 1.0;
 constexpr double kWarmupPitchRateRadps = 2.0;
-// warming_up() holds for this many heave warm-up time constants (the corner within 1 % of its
-// nominal distance from the start value): 2.5 s.
+// warming_up() holds for this many of the offset tracker's warm-up time constants (its corner
+// within 1 % of its nominal distance from the start value): 4.5 s.
 constexpr double kWarmupReportTimeConstants = 5.0;
 // The speed's and the profile's pitch filters are robust to a grade (RobustReference) from
 // kGradeTrustAfterS after the start (5 pitch warm-up time constants: the gyro bias is learnt).

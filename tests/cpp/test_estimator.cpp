@@ -79,8 +79,12 @@ TEST(Estimator, ConstantAccelerometerAndGyroBiasesDoNotDriftTheProfile) {
     if (i > 200 * 60) worst = std::max(worst, std::abs(p.height_m));
   }
   // THEN: while the biases are learnt the profile moves by millimetres at most, afterwards the
-  // flat road stays flat within a millimetre (no drift), and the gyro bias is known
-  EXPECT_LT(transient, 5e-3);
+  // flat road stays flat within a millimetre (no drift), and the gyro bias is known. (The
+  // transient is 7.6 mm since the heave's integrators and the road-level high-pass warm up in
+  // 0.3 s instead of 0.5, 3.9 mm before: the faster road-level corner lets more of the road map's
+  // early pitch error into the model. That is the price of the body-mode waves at the start, see
+  // kWarmupTimeConstantS.)
+  EXPECT_LT(transient, 1e-2);
   EXPECT_LT(worst, 1e-3);
   EXPECT_NEAR(e.gyro_bias_radps(), 0.0017, 0.0002);
 }
@@ -188,7 +192,7 @@ TEST(Estimator, TheStartUpWarmUpIsFlaggedWhileItLastsButLeavesOutputsValid) {
   for (int i = 0; i < 200; ++i) p = d.step(e);  // 1 s
   EXPECT_TRUE(p.valid);
   EXPECT_TRUE(e.fault_flags(d.utime()) & faults::kWarmingUp);
-  for (int i = 0; i < 400; ++i) p = d.step(e);  // 3 s: past 5 time constants (2.5 s)
+  for (int i = 0; i < 800; ++i) p = d.step(e);  // 5 s: past 5 of the offset's time constants (4.5 s)
   EXPECT_FALSE(e.fault_flags(d.utime()) & faults::kWarmingUp);
   // A warm restart after a gap keeps the offsets: it is flagged as settling, not as warming up.
   d.k += 200;

@@ -89,6 +89,23 @@ def test_iso_class_c_road_accuracy_and_preview(bin_dir, sim_log, tmp_path):
     assert min(v.raw_rms_mm for v in s["lasers"].values()) > 5.0
 
 
+def test_ideal_sensors_on_the_iso_class_c_road_leave_a_tenth_of_a_millimetre(bin_dir, sim_log, tmp_path):
+    # GIVEN: ideal sensors on 200 m of class C road at 50 km/h, the bench's row and its ten seeds
+    # (the median is the target; three seeds are too few: seeds 1 and 2 are 0.12 and 0.16 mm). The
+    # first two seconds decide it: with the heave's start-up warm-up at one time constant of 0.5 s
+    # (commit a0d3aaf) the median was 0.13 mm and the worst seed 0.32.
+    rms = []
+    for seed in range(1, 11):
+        log = sim_log(f"isoC_ideal{seed}", "--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal",
+                      "--seed", str(seed))
+        out = tmp_path / f"ideal{seed}.lcmlog"
+        assert replay(bin_dir, log, out).returncode == 0
+        rms.append(max(v.rms_mm for v in score_log(str(out))["lasers"].values()))
+    # THEN: the target on the median, and no seed worse than twice it
+    assert np.median(rms) <= 0.1, rms
+    assert max(rms) <= 0.2, rms
+
+
 def test_replay_is_deterministic_and_copies_the_inputs_through(bin_dir, sim_log, tmp_path):
     log = sim_log("bump30_11", "--road", "bump", "--speed-kph", "30", "--seed", "11")
     a, b = tmp_path / "a.lcmlog", tmp_path / "b.lcmlog"
