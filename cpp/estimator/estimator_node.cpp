@@ -131,7 +131,10 @@ void EstimatorNode::publish_status(int64_t arrival_utime) {
   if (counts_[0].last_utime == 0) state = estimator_status_t::STATE_STARTING;
   else if (f & ~faults::kStopped) state = estimator_status_t::STATE_DEGRADED;
   else if (f & faults::kStopped) state = estimator_status_t::STATE_STOPPED;
-  encode_status(data_now, state, to_string(est_.config().estimator.mode), f, counts_, &buf_);
+  LearntOffsets offsets;
+  if (est_.speed_estimator().initialised()) offsets.accel_x_offset_mps2 = est_.speed_estimator().accel_bias_mps2();
+  offsets.gyro_bias_radps = est_.gyro_bias_radps();
+  encode_status(data_now, state, to_string(est_.config().estimator.mode), f, offsets, counts_, &buf_);
   publish_(est_.config().estimator.status_channel, buf_);
 }
 

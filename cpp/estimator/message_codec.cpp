@@ -1,5 +1,6 @@
 #include "estimator/message_codec.hpp"
 
+#include <cmath>
 #include <exception>
 
 #include "roadprofile/corner_accel_t.hpp"
@@ -103,12 +104,15 @@ void encode_preview(const Preview& p, std::vector<uint8_t>* buf) {
 }
 
 void encode_status(int64_t utime, int8_t state, const std::string& mode, int32_t fault_flags,
-                   const std::vector<ChannelCounts>& channels, std::vector<uint8_t>* buf) {
+                   const LearntOffsets& offsets, const std::vector<ChannelCounts>& channels,
+                   std::vector<uint8_t>* buf) {
   estimator_status_t m;
   m.utime = utime;
   m.state = state;
   m.mode = mode;
   m.fault_flags = fault_flags;
+  m.accel_x_offset_mps2 = std::isfinite(offsets.accel_x_offset_mps2) ? offsets.accel_x_offset_mps2 : 0.0;
+  m.gyro_bias_radps = std::isfinite(offsets.gyro_bias_radps) ? offsets.gyro_bias_radps : 0.0;
   m.num_channels = static_cast<int32_t>(channels.size());
   for (const ChannelCounts& c : channels) {
     channel_status_t s;

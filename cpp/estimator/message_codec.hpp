@@ -29,7 +29,13 @@ struct ChannelCounts {
   int64_t rejected_count = 0;
   int64_t last_utime = 0;
 };
+// The sensors' offsets the filters have learnt (estimator_status_t); non-finite values go out as 0.
+struct LearntOffsets {
+  double accel_x_offset_mps2 = 0.0;
+  double gyro_bias_radps = 0.0;
+};
 void encode_status(int64_t utime, int8_t state, const std::string& mode, int32_t fault_flags,
-                   const std::vector<ChannelCounts>& channels, std::vector<uint8_t>* buf);
+                   const LearntOffsets& offsets, const std::vector<ChannelCounts>& channels,
+                   std::vector<uint8_t>* buf);
 
 }  // namespace roadprofile

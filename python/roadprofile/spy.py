@@ -59,7 +59,8 @@ def key_fields(m) -> str:
         return f"axle at {m.front_axle_distance_m:.2f} m, {sum(m.valid)}/{m.num_points} points valid"
     if name == "estimator_status_t":
         states = ["STARTING", "OK", "DEGRADED", "STOPPED"]
-        return f"{states[m.state] if 0 <= m.state < 4 else m.state} faults=0x{m.fault_flags:x} mode={m.mode}"
+        return (f"{states[m.state] if 0 <= m.state < 4 else m.state} faults=0x{m.fault_flags:x} mode={m.mode} "
+                f"x offset={m.accel_x_offset_mps2:+.3f} m/s2 gyro bias={m.gyro_bias_radps:+.5f} rad/s")
     if name == "sim_truth_t":
         return f"axle at {m.front_axle_distance_m:.2f} m heave={1e3 * m.body_heave_m:+.1f} mm"
     return name

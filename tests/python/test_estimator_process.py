@@ -106,6 +106,30 @@ def test_ideal_sensors_on_the_iso_class_c_road_leave_a_tenth_of_a_millimetre(bin
     assert max(rms) <= 0.2, rms
 
 
+def test_the_status_reports_the_x_accelerometer_offset_the_speed_filter_learnt(bin_dir, root, tmp_path):
+    # GIVEN: the same drive (same seed: the same sensor biases) with the plant's IMU level, and
+    # pitched 1 deg nose down on its mount, the estimator's config unchanged
+    text = (root / "config" / "paper_halfcar.yaml").read_text()
+    learnt = []
+    for deg in (0.0, 1.0):
+        plant = tmp_path / f"plant{deg}.yaml"
+        plant.write_text(text.replace("imu_pitch_misalignment_deg: 0.0 ", f"imu_pitch_misalignment_deg: {deg} "))
+        log, out = tmp_path / f"mis{deg}.lcmlog", tmp_path / f"mis{deg}.out.lcmlog"
+        subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", str(plant), "--log",
+                        str(log), "--road", "bump", "--speed-kph", "30", "--duration-s", "20", "--seed", "3"], check=True)
+        assert replay(bin_dir, log, out).returncode == 0
+        status = [decode_any(e.data) for e in lcm.EventLog(str(out), "r")
+                  if e.channel == "ESTIMATOR_STATUS"]
+        assert len(status) >= 15
+        learnt.append((status[-1].accel_x_offset_mps2, status[-1].gyro_bias_radps))
+    # THEN: ESTIMATOR_STATUS carries the offset, and the two differ by -g sin(1 deg) = -0.171 m/s^2
+    # (what roadprofile-calibrate would write into estimator.accel_x_offset_mps2); the gyro bias is
+    # the same sensor's in both
+    assert learnt[1][0] - learnt[0][0] == pytest.approx(-9.80665 * np.sin(np.radians(1.0)), abs=0.02)
+    assert learnt[1][1] == pytest.approx(learnt[0][1], abs=2e-4)
+    assert learnt[0][1] != 0.0
+
+
 def test_replay_is_deterministic_and_copies_the_inputs_through(bin_dir, sim_log, tmp_path):
     log = sim_log("bump30_11", "--road", "bump", "--speed-kph", "30", "--seed", "11")
     a, b = tmp_path / "a.lcmlog", tmp_path / "b.lcmlog"

@@ -18,7 +18,7 @@ GOLDEN_FINGERPRINTS = {
     "laser_height_t": "de06769533bf004a", "imu_t": "69e6d10eafec4043", "corner_accel_t": "ceaee014e6bacde7",
     "vehicle_speed_t": "c7f256e4a98e1502", "road_profile_t": "b4506ef924e3675a",
     "road_preview_t": "bce165c46976a7ad", "channel_status_t": "2ea84389c0cb5782",
-    "estimator_status_t": "d90af4510e48dbaa", "laser_truth_t": "7c46fadb8d3913a1",
+    "estimator_status_t": "09a2e6f56af14c63", "laser_truth_t": "7c46fadb8d3913a1",
     "sim_truth_t": "4acd48d4d082f538",
 }
 
@@ -36,6 +36,7 @@ def sample_messages(rng: random.Random):
     x = rp.road_preview_t(); x.utime = 11; x.front_axle_distance_m = f(); x.speed_mps = f(); x.spacing_m = 0.01
     x.num_points = 37; x.height_m = [f() for _ in range(37)]; x.valid = [rng.random() < 0.5 for _ in range(37)]; m.append(x)
     x = rp.estimator_status_t(); x.utime = 13; x.state = 2; x.mode = "complementary"; x.fault_flags = 5
+    x.accel_x_offset_mps2 = f(); x.gyro_bias_radps = f()
     chans = []
     for name in ("IMU", "LASER_1"):
         c = rp.channel_status_t(); c.channel = name; c.message_count = 200; c.rate_hz = 199.5
