@@ -121,9 +121,9 @@ class ComplementaryBodyMotion {
 // body-mode waves (1-1.5 Hz) from the model's input, so the model misses the body's response and
 // the heave takes it from the fast-cornered integrators, with their phase error. With one time
 // constant of 0.5 s for both, ideal sensors on the ISO C road gave 0.7-0.9 mm in the first two
-// seconds (RMS 0.13 mm over 200 m, worst seed 0.32; 0.09 and 0.16 with these). Both parts at
-// 0.3 s instead put the offset's start-up error into the heave: bump height errors of 0.8 mm
-// at 30 km/h, against 0.2.
+// seconds (RMS 0.13 mm over 200 m, worst seed 0.32; 0.09 and 0.16 with these). Both parts fast
+// (0.25 s) instead put the offset's start-up error into the heave: bump height errors of 0.8 mm
+// at 30 km/h, against 0.2 (10 seeds each).
 constexpr double kWarmupTimeConstantS = 0.3;
 constexpr double kWarmupOffsetTimeConstantS = 0.9;
 // The gyro bias takes longer to learn than the accelerometers' start level: its own warm-up.
