@@ -62,6 +62,11 @@ SCENARIOS = {
     # reads 0.17 m/s^2 more, 3.4 sigma of the estimator's narrow offset prior (speed_mixture.hpp).
     "bump 30 km/h, IMU pitched 1 deg": (["--road", "bump", "--speed-kph", "30"], BUMP, dict(position_drift_10m_cm=4),
                                         {}, {}, {"imu_pitch_misalignment_deg": 1.0}),
+    # Robustness: the estimator starts while the car stands (5 s), as after switching on in a real
+    # car, then the car accelerates at 2 m/s^2 to 30 km/h: the 30 km/h targets.
+    "bump 30 km/h from standing": (["--road", "bump", "--speed-kph", "0", "--accel-mps2", "2", "--brake-at-s", "5",
+                                    "--to-kph", "30"], BUMP,
+                                   dict(after_bump_rms_mm=0.8, bump_height_error_mm=0.5, position_drift_10m_cm=4)),
     "ideal bump 30 km/h": (["--road", "bump", "--speed-kph", "30", "--ideal"], BUMP, dict(rms_mm=0.1, after_bump_rms_mm=0.1)),
     "ideal ISO C 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal"], None, dict(rms_mm=0.1)),
 }
