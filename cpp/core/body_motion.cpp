@@ -43,12 +43,18 @@ bool ComplementaryBodyMotion::warming_up() const {
   return !offsets_known_ && elapsed_s_ < kWarmupReportTimeConstants * kWarmupOffsetTimeConstantS;
 }
 
+namespace {
+// A warm-up: `start` at the start, relaxing to `nominal` with time constant tau_s.
+double warmed_up(double nominal, double start, double elapsed_s, double tau_s) {
+  return nominal + (start - nominal) * std::exp(-elapsed_s / tau_s);
+}
+}  // namespace
+
 BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   elapsed_s_ += in.dt_s;
-  const double warm = std::exp(-elapsed_s_ / kWarmupTimeConstantS);  // 1 at start -> 0
   const double fc_nominal = std::clamp(std::max(in.speed_mps, 0.0) / p_.heave_highpass_wavelength_m,
                                        p_.heave_highpass_min_hz, p_.heave_highpass_max_hz);
-  const double fc = fc_nominal + (kWarmupHeaveCornerHz - fc_nominal) * warm;
+  const double fc = warmed_up(fc_nominal, kWarmupHeaveCornerHz, elapsed_s_, kWarmupTimeConstantS);
   const double wc = 2.0 * M_PI * fc;
   // Road under each wheel, its level removed by a first-order high-pass at kRoadLevelCornerRatio
   // times the heave corner, separately per wheel. Why: (1) the heave estimate takes the model's
@@ -91,8 +97,7 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
     started_ = true;
   }
   const double w = 1.0 / p_.pitch_reference_time_constant_s;
-  const double warm_pitch = std::exp(-elapsed_s_ / kWarmupPitchTimeConstantS);
-  const double w_now = w + (kWarmupPitchRateRadps - w) * warm_pitch;
+  const double w_now = warmed_up(w, kWarmupPitchRateRadps, elapsed_s_, kWarmupPitchTimeConstantS);
   // Warm restart: the state's gains warm up, the bias's do not.
   const double w_bias = offsets_known_ ? w : w_now;
   const double q = in.pitch_rate_radps;
@@ -113,8 +118,9 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
 
   // The offset tracker's corner: nominal after a warm restart (the offset is known), else its own,
   // slower warm-up (see kWarmupOffsetTimeConstantS).
-  const double warm_offset = offsets_known_ ? 0.0 : std::exp(-elapsed_s_ / kWarmupOffsetTimeConstantS);
-  heave_.set_corners_radps(2.0 * M_PI * (fc_nominal + (kWarmupHeaveCornerHz - fc_nominal) * warm_offset), wc);
+  const double f_offset =
+      offsets_known_ ? fc_nominal : warmed_up(fc_nominal, kWarmupHeaveCornerHz, elapsed_s_, kWarmupOffsetTimeConstantS);
+  heave_.set_corners_radps(2.0 * M_PI * f_offset, wc);
   const double c = std::cos(theta), s = std::sin(theta);
   const double a_z = c * in.accel_z_mps2 - s * in.accel_x_mps2 - kGravityMps2;
   const double model_accel = with_braking(model_.heave_accel_mps2(), brake_model_.heave_accel_mps2());

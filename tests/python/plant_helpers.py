@@ -7,6 +7,16 @@ import numpy as np
 from roadprofile.sim.scenario import add_scenario_arguments
 
 
+def imu_pitched_plant_config(root, tmp_path, deg: float):
+    """A copy of the default config whose plant IMU is pitched `deg` on its mount (the estimator
+    keys unchanged)."""
+    text = (root / "config" / "paper_halfcar.yaml").read_text()
+    assert "imu_pitch_misalignment_deg: 0.0 " in text
+    path = tmp_path / f"plant_imu_pitch{deg}.yaml"
+    path.write_text(text.replace("imu_pitch_misalignment_deg: 0.0 ", f"imu_pitch_misalignment_deg: {deg} "))
+    return path
+
+
 def plant_args(*argv):
     p = argparse.ArgumentParser()
     p.add_argument("--config")

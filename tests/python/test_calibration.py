@@ -14,6 +14,7 @@ import lcm
 import numpy as np
 import pytest
 
+from plant_helpers import imu_pitched_plant_config
 from roadprofile.lcm_util import decode_any, lcm_env
 
 TRUE = np.array([np.radians(19.6), 0.61, 0.45])
@@ -89,11 +90,9 @@ def test_the_calibrated_config_carries_the_imus_mounting_pitch_as_x_acceleromete
     # GIVEN: the same two passes (same seed: the same sensor biases) with the plant's IMU level,
     # and pitched 1 deg nose down on its mount
     from roadprofile import _core
-    text = (root / "config" / "paper_halfcar.yaml").read_text()
     offsets = []
     for deg in (0.0, 1.0):
-        plant = tmp_path / f"plant{deg}.yaml"
-        plant.write_text(text.replace("imu_pitch_misalignment_deg: 0.0 ", f"imu_pitch_misalignment_deg: {deg} "))
+        plant = imu_pitched_plant_config(root, tmp_path, deg)
         logs = []
         for v in ("20", "40"):
             logs.append(tmp_path / f"mis{deg}_{v}.lcmlog")

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from conftest import LiveProcesses
+from plant_helpers import imu_pitched_plant_config
 from roadprofile.lcm_util import decode_any, lcm_env
 from roadprofile.scoring import score_log
 
@@ -109,11 +110,9 @@ def test_ideal_sensors_on_the_iso_class_c_road_leave_a_tenth_of_a_millimetre(bin
 def test_the_status_reports_the_x_accelerometer_offset_the_speed_filter_learnt(bin_dir, root, tmp_path):
     # GIVEN: the same drive (same seed: the same sensor biases) with the plant's IMU level, and
     # pitched 1 deg nose down on its mount, the estimator's config unchanged
-    text = (root / "config" / "paper_halfcar.yaml").read_text()
     learnt = []
     for deg in (0.0, 1.0):
-        plant = tmp_path / f"plant{deg}.yaml"
-        plant.write_text(text.replace("imu_pitch_misalignment_deg: 0.0 ", f"imu_pitch_misalignment_deg: {deg} "))
+        plant = imu_pitched_plant_config(root, tmp_path, deg)
         log, out = tmp_path / f"mis{deg}.lcmlog", tmp_path / f"mis{deg}.out.lcmlog"
         subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", str(plant), "--log",
                         str(log), "--road", "bump", "--speed-kph", "30", "--duration-s", "20", "--seed", "3"], check=True)
