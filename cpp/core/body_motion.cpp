@@ -109,7 +109,7 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   // projection keeps the plain filter: its error enters heave only at second order in pitch.)
   const bool bias_learnt = offsets_known_ || elapsed_s_ > kGradeTrustAfterS;
   const double theta_speed =
-      bias_learnt ? speed_pitch_.step_robust(q_prev_, q, brake_ref, w_now, w_bias, kGradeRobustness, in.dt_s)
+      bias_learnt ? speed_pitch_.step_robust(q_prev_, q, brake_ref, w_now, w_bias, kSpeedGradeRobustness, in.dt_s)
                   : speed_pitch_.step(q_prev_, q, brake_ref, w_now, w_bias, in.dt_s);
   const double pitch =
       bias_learnt ? profile_pitch_.step_robust(q_prev_, q, ref, w_now, w_bias, kGradeRobustness, in.dt_s)

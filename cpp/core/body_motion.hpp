@@ -140,7 +140,14 @@ constexpr double kWarmupReportTimeConstants = 5.0;
 // leaves it ten times the room it needs and a hill almost none. A hill takes seconds to tens of
 // seconds to drive over: after 60 s of distrust the reference is trusted again (for 30 s: ten
 // time constants of the filters' 1/3 rad/s).
-constexpr RobustReference kGradeRobustness{0.005, 1e-5, 60.0, 30.0};
+constexpr RobustReference kGradeRobustness{0.005, 1e-5, 60.0, 30.0, 0.005};
+// The speed's filter learns its bias only within 1.5 mrad of its reference (the flat road's
+// agreement), so that a slow grade is not learnt as bias: the filter then leaves its reference
+// for grade rates down to k1 x trust = 2.3 mrad/s instead of 3.6 (the PI filter's pull peaks at
+// about 0.46 rate / w while its bias follows a ramp). Hill row, 30 seeds: 4.53 -> 4.38 cm per
+// 10 m; long hill 11.39 -> 10.78; ISO C 3.73 -> 3.59; no row worse. The profile's filter keeps
+// the plain band: there it cost 0.01 mm of RMS at 10 km/h and gained nothing.
+constexpr RobustReference kSpeedGradeRobustness{0.005, 1e-5, 60.0, 30.0, 0.0015};
 constexpr double kGradeTrustAfterS = 5.0 * kWarmupPitchTimeConstantS;
 // Corner of the road-level high-pass on the model's road input, relative to the heave corner.
 constexpr double kRoadLevelCornerRatio = 3.0;

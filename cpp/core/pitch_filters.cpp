@@ -7,7 +7,7 @@ namespace roadprofile {
 
 namespace {
 // The reference's weight: 1 within the trust band, fading to 0 at twice it. *limit_bias: the bias
-// moves at most the rate limit (only while the reference is distrusted). After recover_after_s
+// moves at most the rate limit (outside the bias band). After recover_after_s
 // of distrust the filter is the plain one for recovery_hold_s (a diverged estimate comes back,
 // and its bias is relearnt from the reference, before it may distrust the reference again).
 double reference_weight(double e, const RobustReference& lim, double dt, RobustState* st, bool* limit_bias) {
@@ -19,6 +19,7 @@ double reference_weight(double e, const RobustReference& lim, double dt, RobustS
   const double a = std::abs(e);
   if (a <= lim.trust_rad) {
     st->distrusted_s = 0.0;
+    *limit_bias = a > lim.bias_band_rad;
     return 1.0;
   }
   st->distrusted_s += dt;

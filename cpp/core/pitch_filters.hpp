@@ -24,11 +24,17 @@ namespace roadprofile {
 // recover_after_s of distrust the filter is the plain one for recovery_hold_s: a grade held that
 // long is taken as level (the plain filter's behaviour), and a diverged estimate (say after a
 // gyro bias jump) comes back and relearns its bias.
+// bias_band_rad (at most trust_rad): the bias is learnt freely only while the reference is
+// within this band of the estimate, and rate-limited beyond it even where the reference is still
+// trusted. Why: a gyro bias drifts by micro-rad/s per second, so a disagreement that grows past
+// the flat road's 1-2 mrad is a grade's rate, not a bias; learnt as bias, a slow grade (a long
+// hill's 1-3 mrad/s) never leaves the trust band, because the bias keeps up with it.
 struct RobustReference {
   double trust_rad = 0.005;
   double bias_rate_limit_radps2 = 1e-5;
   double recover_after_s = 60.0;
   double recovery_hold_s = 30.0;
+  double bias_band_rad = 0.005;
 };
 struct RobustState {
   double distrusted_s = 0.0, plain_left_s = 0.0;

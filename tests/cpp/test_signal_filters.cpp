@@ -224,6 +224,47 @@ TEST(PitchFilters, TheRobustPiFilterLeavesAWrongReferenceAndKeepsItsBias) {
   EXPECT_LT(std::abs(robust.pitch_rad()), 1e-3);  // back on the flat, back on the reference
 }
 
+TEST(PitchFilters, ABiasBandKeepsASlowGradeFromBeingLearntAsGyroBias) {
+  // GIVEN: robust PI filters with a learnt gyro bias of 1 mrad/s, one with the bias band at the
+  // trust band (the bias learnt wherever the reference is trusted) and one at 1.5 mrad; then a
+  // slow grade the reference cannot see: the true pitch ramps at 3 mrad/s for 10 s to 30 mrad and
+  // stays there. Its pull on the plain PI filter peaks at about 0.46 rate / w = 4.1 mrad, inside
+  // the 5 mrad trust band.
+  const double dt = 0.005, wc = 1.0 / 3.0, bias = 0.001, rate = 0.003, theta = 10 * rate;
+  const RobustReference wide{0.005, 1e-5, 60.0, 30.0, 0.005}, banded{0.005, 1e-5, 60.0, 30.0, 0.0015};
+  PiPitchFilter a, b;
+  a.reset(0.0);
+  b.reset(0.0);
+  for (int k = 0; k < 200 * 60; ++k) {  // learn the bias on the flat
+    a.step(bias, bias, 0.0, wc, wc, dt);
+    b.step(bias, bias, 0.0, wc, wc, dt);
+  }
+  double q_prev = bias;
+  auto drive = [&](double seconds, double r) {
+    for (int k = 0; k < static_cast<int>(200 * seconds); ++k) {
+      const double q = r + bias;
+      a.step_robust(q_prev, q, 0.0, wc, wc, wide, dt);
+      b.step_robust(q_prev, q, 0.0, wc, wc, banded, dt);
+      q_prev = q;
+    }
+  };
+  drive(10.0, rate);
+  // THEN, at the top of the ramp: without the band the filter stayed on the reference and took
+  // the ramp into its bias; with it the bias moved by less than 5 % of the ramp's rate (freely
+  // only in the ramp's first half second, inside the band; then at the rate limit), and the
+  // pitch left the reference for the gyro (it took half the grade: the reference kept some
+  // weight until the estimate was twice the trust band away).
+  EXPECT_GT(std::abs(a.bias_radps() - bias), 0.5 * rate);
+  EXPECT_GT(std::abs(a.pitch_rad() - theta), 0.8 * theta);
+  EXPECT_LT(std::abs(b.bias_radps() - bias), 0.05 * rate);
+  EXPECT_LT(std::abs(b.pitch_rad() - theta), 0.6 * theta);
+  // AND 10 s up the held grade: the one whose bias learnt the ramp is back on the reference, the
+  // banded one still holds what it took of the grade.
+  drive(10.0, 0.0);
+  EXPECT_GT(std::abs(a.pitch_rad() - theta), 0.9 * theta);
+  EXPECT_LT(std::abs(b.pitch_rad() - theta), 0.6 * theta);
+}
+
 TEST(PitchFilters, ARobustFilterThatDivergedTrustsItsReferenceAgainAfterTheRecoveryTime) {
   // GIVEN: robust PI and third-order filters on a level body whose gyro bias jumps by 5 mrad/s
   // (far outside its drift) after they learnt it: the estimates leave the reference's band.
