@@ -121,6 +121,15 @@ std::complex<double> pitch_response_to_reference(double f_hz, double corner_radp
   }
   return response(t, y, w, t.back() - std::floor((t.back() - 60.0) * f_hz) / f_hz);
 }
+
+// A PI pitch filter after 60 s level on the flat with a gyro of constant bias: the bias learnt.
+PiPitchFilter pi_with_learnt_bias(double bias_radps, double wc_radps, double dt_s) {
+  PiPitchFilter f;
+  f.reset(0.0);
+  for (long k = 0; k < std::lround(60.0 / dt_s); ++k) f.step(bias_radps, bias_radps, 0.0, wc_radps, wc_radps, dt_s);
+  return f;
+}
+
 }  // namespace
 
 TEST(PitchFilters, TheReferenceLeaksInAtThePitchModeAsTheirLowPassesSay) {
@@ -196,13 +205,7 @@ TEST(PitchFilters, TheRobustPiFilterLeavesAWrongReferenceAndKeepsItsBias) {
   // GIVEN: a learnt gyro bias of 1 mrad/s, then a grade the reference cannot see: the true pitch
   // ramps to 60 mrad over 6 s and back (the gyro sees it, plus its bias), the reference stays 0.
   const double dt = 0.005, wc = 1.0 / 3.0, bias = 0.001;
-  PiPitchFilter plain, robust;
-  plain.reset(0.0);
-  robust.reset(0.0);
-  for (int k = 0; k < 200 * 60; ++k) {  // learn the bias on the flat
-    plain.step(bias, bias, 0.0, wc, wc, dt);
-    robust.step(bias, bias, 0.0, wc, wc, dt);
-  }
+  PiPitchFilter plain = pi_with_learnt_bias(bias, wc, dt), robust = plain;
   double q_prev = bias, worst_plain = 0, worst_robust = 0;
   for (int k = 1; k <= 200 * 30; ++k) {
     const double t = k * dt;
@@ -232,13 +235,7 @@ TEST(PitchFilters, ABiasBandKeepsASlowGradeFromBeingLearntAsGyroBias) {
   // the 5 mrad trust band.
   const double dt = 0.005, wc = 1.0 / 3.0, bias = 0.001, rate = 0.003, theta = 10 * rate;
   const RobustReference wide{0.005, 1e-5, 60.0, 30.0, 0.005}, banded{0.005, 1e-5, 60.0, 30.0, 0.0015};
-  PiPitchFilter a, b;
-  a.reset(0.0);
-  b.reset(0.0);
-  for (int k = 0; k < 200 * 60; ++k) {  // learn the bias on the flat
-    a.step(bias, bias, 0.0, wc, wc, dt);
-    b.step(bias, bias, 0.0, wc, wc, dt);
-  }
+  PiPitchFilter a = pi_with_learnt_bias(bias, wc, dt), b = a;
   double q_prev = bias;
   auto drive = [&](double seconds, double r) {
     for (int k = 0; k < static_cast<int>(200 * seconds); ++k) {
