@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -42,10 +43,9 @@ options:
   --queue N            receive queue capacity per channel (default 2000 messages = 10 s at 200 Hz)
   --cpu N|any          live: run on CPU core N only (with LCM's receive thread), so that each
                        message's hand-over between the two threads stays on one core (about a
-                       quarter less CPU time than letting them wake each other across cores).
-                       Default: LCM's receive thread stays on the core the process starts on and
-                       the main thread may run anywhere (the scheduler mostly wakes it next to
-                       the receive thread); any: no pinning at all
+                       fifth less CPU time than letting them wake each other across cores).
+                       Default: both threads stay on the core the process starts on; any: no
+                       pinning at all (if other heavy work shares that core)
   --no-socket-filter   live: let every packet on the bus wake the process, as LCM alone does
                        (default: a kernel filter on LCM's receive socket passes only the input
                        channels; our own outputs and other traffic are dropped before queueing)
@@ -154,7 +154,7 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
   return 0;
 }
 
-constexpr int kReceiveThreadOnStartCore = -1, kNoPinning = -2;
+constexpr int kStartCore = -1, kNoPinning = -2;
 
 bool pin_to_core(int core) {
   cpu_set_t set;
@@ -164,13 +164,12 @@ bool pin_to_core(int core) {
 }
 
 int live(const SystemConfig& config, const std::string& url, int queue, int cpu, bool socket_filter, bool quiet) {
-  // LCM creates its receive thread at the first subscription, with this thread's affinity. With
-  // --cpu N both stay on N; by default the receive thread gets the start core and this thread
-  // all its cores back after subscribing.
-  cpu_set_t all;
-  const int start_core = sched_getcpu();
-  const bool restore = cpu == kReceiveThreadOnStartCore && start_core >= 0 &&
-                       sched_getaffinity(0, sizeof(all), &all) == 0 && pin_to_core(start_core);
+  // LCM creates its receive thread at the first subscription, with this thread's affinity: both
+  // stay on core N with --cpu N, and on the start core by default. Why by default: every sensor
+  // message is handed from LCM's receive thread to this one, and a wake-up across cores costs
+  // more. In every bench run so far both threads on one core used less CPU than the receive thread
+  // alone pinned (1.70 % against 1.92 %, median of 6 interleaved runs).
+  if (cpu == kStartCore) cpu = std::max(0, sched_getcpu());
   if (cpu >= 0 && !pin_to_core(cpu)) {
     std::cerr << "roadprofile-estimator: cannot run on CPU " << cpu << ": " << std::strerror(errno)
               << " (see nproc for the cores there are)\n";
@@ -197,7 +196,6 @@ int live(const SystemConfig& config, const std::string& url, int queue, int cpu,
     // utime and are counted as dropped in ESTIMATOR_STATUS.
     sub->setQueueCapacity(queue);
   }
-  if (restore) sched_setaffinity(0, sizeof(all), &all);
   if (socket_filter && url.find("udpm://") != std::string::npos) {
     // LCM opened its receive socket when we subscribed. Without the filter nothing is lost, only
     // CPU: say so and go on.
@@ -231,7 +229,7 @@ int live(const SystemConfig& config, const std::string& url, int queue, int cpu,
 
 int main(int argc, char** argv) {
   std::string config_path, mode, url, replay_in, replay_out;
-  int queue = 2000, cpu = kReceiveThreadOnStartCore;
+  int queue = 2000, cpu = kStartCore;
   bool quiet = false, offline = false, socket_filter = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];

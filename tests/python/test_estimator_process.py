@@ -205,6 +205,46 @@ def test_live_on_lcm_gives_the_same_numbers_as_replay(bin_dir, tmp_path, bus_url
         assert again[(p.sensor_id, p.utime)] == (p.height_m, p.distance_m, p.valid)
 
 
+def thread_cores(pid, timeout_s=5.0):
+    """The cores each thread of a process may run on, once LCM's receive thread is up."""
+    def parse(text):
+        cores = set()
+        for part in text.split(","):
+            a, _, b = part.partition("-")
+            cores.update(range(int(a), int(b or a) + 1))
+        return frozenset(cores)
+    end = time.time() + timeout_s
+    while True:
+        tasks = os.listdir(f"/proc/{pid}/task")
+        if len(tasks) >= 2 or time.time() > end:
+            break
+        time.sleep(0.05)
+    allowed = []
+    for t in tasks:
+        with open(f"/proc/{pid}/task/{t}/status") as f:
+            allowed += [parse(line.split(":", 1)[1].strip()) for line in f if line.startswith("Cpus_allowed_list:")]
+    return allowed
+
+
+@pytest.mark.parametrize("cpu", [None, "0", "any"])
+def test_live_threads_share_one_core_unless_told_otherwise(bin_dir, bus_url, cpu):
+    # LCM's receive thread hands every message to the main thread: on one core by default (the
+    # start core) or with --cpu N, on every core the process may use with --cpu any.
+    with LiveProcesses() as live:
+        est = live.start([bin_dir / "roadprofile-estimator", "--quiet", "--lcm-url", bus_url,
+                          *([] if cpu is None else ["--cpu", cpu])])
+        time.sleep(0.3)
+        allowed = thread_cores(est.pid)
+    assert est.returncode == 0
+    assert len(allowed) >= 2, "LCM's receive thread did not start"
+    if cpu == "any":
+        assert all(a == frozenset(os.sched_getaffinity(0)) for a in allowed)
+    else:
+        assert len(set(allowed)) == 1 and len(allowed[0]) == 1
+        if cpu is not None:
+            assert allowed[0] == {int(cpu)}
+
+
 def test_garbage_and_wrong_types_on_input_channels_are_counted_not_fatal(bin_dir, sim_log, tmp_path):
     import roadprofile as rp
     log = sim_log("bump30_11", "--road", "bump", "--speed-kph", "30", "--seed", "11")

@@ -2,10 +2,10 @@
 (the paper's rates: two lasers, IMU and corners at 200 Hz, GPS at 5 Hz; not the simulator's
 truth) are published at real time; for every laser message the time from its publication to the
 arrival of its ROAD_PROFILE is measured (median, p99, max), and the estimator's CPU time over the
-run is read from /proc, with the context switches of its threads. Four configurations: as started by
-default (LCM's receive thread kept on the start core), pinned to one core (--cpu N, the
-deployment the README recommends), not pinned at all (--cpu any), and without the kernel channel
-filter (--no-socket-filter, LCM alone). Each is run --repeats times, interleaved,
+run is read from /proc, with the context switches of its threads. Three configurations: as started
+by default (both threads on the core it starts on, as with --cpu N), not pinned at all (--cpu any),
+and without the kernel channel filter (--no-socket-filter, LCM alone). Each is run --repeats times,
+interleaved,
 because on a shared machine one run's CPU figure varies by 10-20 %: the CPU is the median of the
 runs, the latencies are pooled.
 
@@ -59,17 +59,15 @@ def main(argv=None) -> dict:
         subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", log, "--road", "iso-C",
                         "--road-length-m", "1000", "--speed-kph", "50", "--duration-s", str(a.seconds)], check=True)
         events = [(e.timestamp, e.channel, e.data) for e in lcm.EventLog(log, "r") if e.channel in SENSOR_CHANNELS]
-    configs = {"default": [], "pinned": ["--cpu", str(os.cpu_count() - 1)], "unpinned": ["--cpu", "any"],
-               "no_filter": ["--no-socket-filter"]}
+    configs = {"default": [], "unpinned": ["--cpu", "any"], "no_filter": ["--no-socket-filter"]}
     runs: dict = {k: [] for k in configs}
     for i in range(a.repeats):
         for k, args in configs.items():
             runs[k].append(measure(events, args))
             print(f"  live run {i + 1}/{a.repeats} {k}: CPU {runs[k][-1]['cpu_percent_of_one_core']:.2f} %", file=sys.stderr)
     out = {k: combine(v) for k, v in runs.items()}
-    res = dict(out["default"], pinned=out["pinned"], unpinned=out["unpinned"], no_filter=out["no_filter"])
-    names = {"default": "default", "pinned": f"pinned to one core (--cpu {os.cpu_count() - 1})",
-             "unpinned": "not pinned at all (--cpu any)",
+    res = dict(out["default"], unpinned=out["unpinned"], no_filter=out["no_filter"])
+    names = {"default": "default (one core)", "unpinned": "not pinned at all (--cpu any)",
              "no_filter": "without the kernel channel filter (--no-socket-filter)"}
     for k, r in out.items():
         print(f"live latency, laser message to its ROAD_PROFILE on loopback, {names[k]} ({r['samples']} samples, "

@@ -58,7 +58,7 @@ def main(argv=None):
     print("== replay throughput ==")
     replay = replay_speed.main(["--minutes", minutes])
     print("== live latency and CPU ==")
-    live = latency.main(["--seconds", "10", "--repeats", "1"] if a.quick else ["--seconds", "20", "--repeats", "3"])
+    live = latency.main(["--seconds", "10", "--repeats", "1"] if a.quick else ["--seconds", "20", "--repeats", "4"])
     print("== soak (memory, time per message, bounded outputs) ==")
     soak = subprocess.run([binary("rp-soak"), "--hours", "1" if a.quick else "24"], capture_output=True, text=True)
     print(soak.stdout)
@@ -87,9 +87,9 @@ def main(argv=None):
           f"- live on loopback, laser message to its ROAD_PROFILE ({live['samples']} samples): median "
           f"{live['median_us']:.0f} us, **p99 {live['p99_us']:.0f} us**, max {live['max_us']:.0f} us (target p99 < 1 ms); "
           f"estimator CPU **{live['cpu_percent_of_one_core']:.2f} % of one core** (target < 2 %; median of {live['runs']} runs, "
-          f"{live['cpu_min']:.2f}-{live['cpu_max']:.2f}); pinned to one core (`--cpu`): p99 {live['pinned']['p99_us']:.0f} us, "
-          f"CPU **{live['pinned']['cpu_percent_of_one_core']:.2f} %**; not pinned at all (`--cpu any`): "
-          f"CPU {live['unpinned']['cpu_percent_of_one_core']:.2f} %; without the kernel channel filter "
+          f"{live['cpu_min']:.2f}-{live['cpu_max']:.2f}; both threads on the start core); not pinned at all (`--cpu any`): "
+          f"p99 {live['unpinned']['p99_us']:.0f} us, CPU {live['unpinned']['cpu_percent_of_one_core']:.2f} %; "
+          f"without the kernel channel filter "
           f"(`--no-socket-filter`): CPU {live['no_filter']['cpu_percent_of_one_core']:.2f} %, "
           f"{live['no_filter']['wakeups_per_s']:.0f} thread wake-ups/s against {live['wakeups_per_s']:.0f}. "
           "Sensor channels at the paper's rates; the measuring process shares the cores",
