@@ -66,3 +66,13 @@ def test_the_repos_readme_shows_the_committed_benchmark_figures():
     # A benchmark run whose figures were not copied into the README (or figures typed by hand)
     # fails here: python -m roadprofile.bench.readme copies them.
     assert main(["--check"]) == 0
+
+
+def test_the_position_references_get_their_own_block_when_the_results_have_them():
+    results = RESULTS + "\n## Position references\n\n| scenario | GPS mean |\n| bump | 2.97 |\n"
+    blocks = blocks_from_results(results)
+    assert "2.97" in blocks["positions"] and "2.97" not in blocks["accuracy"]
+    assert "| bump | 0.11 |" in blocks["accuracy"]
+    assert "positions" not in blocks_from_results(RESULTS)
+    readme = README + "\n<!-- bench:positions -->\nold\n<!-- /bench:positions -->\n"
+    assert "| bump | 2.97 |" in splice(readme, blocks)

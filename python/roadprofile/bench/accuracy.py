@@ -104,8 +104,16 @@ def config_with(workdir: Path, config: str | None, values: dict) -> str:
                          {k: (lambda old, v=v: v) for k, v in values.items()})
 
 
-def run_case(workdir: Path, name: str, args: list[str], seed: int, bump, config: str | None, plant_factors=None,
-             both_values=None, plant_values=None):
+def scenario_parts(name: str):
+    """(sim arguments, scored bump, targets, plant factors, values for both, values for the plant)."""
+    args, bump, targets, *extra = SCENARIOS[name]
+    extra += [None] * (3 - len(extra))
+    return (args, bump, targets, *extra)
+
+
+def plant_log(workdir: Path, name: str, args: list[str], seed: int, config: str | None, plant_factors=None,
+              both_values=None, plant_values=None) -> tuple[Path, str | None]:
+    """Runs the plant for one scenario and seed: (its log, the config the estimator must use)."""
     log = workdir / f"{abs(hash(name))}_{seed}.lcmlog"
     cmd = [sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", str(log), "--seed", str(seed),
            "--bump-at-m", str(BUMP_AT_M), *args]
@@ -118,6 +126,12 @@ def run_case(workdir: Path, name: str, args: list[str], seed: int, bump, config:
     if plant_config:
         cmd += ["--config", plant_config]
     subprocess.run(cmd, check=True)
+    return log, config
+
+
+def run_case(workdir: Path, name: str, args: list[str], seed: int, bump, config: str | None, plant_factors=None,
+             both_values=None, plant_values=None):
+    log, config = plant_log(workdir, name, args, seed, config, plant_factors, both_values, plant_values)
     out = {}
     for mode in MODES:
         o = workdir / f"{log.stem}.{mode}.lcmlog"
@@ -206,10 +220,7 @@ def main(argv=None):
     t0 = time.monotonic()
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
-            args, bump, _, *extra = SCENARIOS[name]
-            plant = extra[0] if len(extra) > 0 else None
-            both = extra[1] if len(extra) > 1 else None
-            plant_values = extra[2] if len(extra) > 2 else None
+            args, bump, _, plant, both, plant_values = scenario_parts(name)
             results[name] = []
             for seed in range(a.first_seed, a.first_seed + a.seeds):
                 results[name].append(run_case(Path(tmp), name, args, seed, bump, a.config, plant, both, plant_values))

@@ -2,8 +2,9 @@
 
 The README marks each generated block with HTML comments, <!-- bench:NAME --> ... <!-- /bench:NAME -->
 (invisible when rendered): `run` (commit and date), `accuracy` (the table and its legend),
-`speed` (the speed and resource bullets), `calibration` (the Monte Carlo table and lines). Only
-those blocks change; the prose around them is the README's own.
+`speed` (the speed and resource bullets), `calibration` (the Monte Carlo table and lines),
+`positions` (the position references' table, when the results have it). Only those blocks
+change; the prose around them is the README's own.
 
     python -m roadprofile.bench.readme [--check]
 """
@@ -17,7 +18,7 @@ from pathlib import Path
 
 from roadprofile.lcm_util import repo_root
 
-BLOCKS = ("run", "accuracy", "speed", "calibration")
+BLOCKS = ("run", "accuracy", "speed", "calibration", "positions")
 
 
 def blocks_from_results(results_md: str) -> dict:
@@ -35,10 +36,14 @@ def blocks_from_results(results_md: str) -> dict:
             body = body.split(f"## {next_title}\n", 1)[0]
         return body.strip()
 
-    return {"run": f"commit {m.group(2)}, {m.group(1)}",
-            "accuracy": section("Estimator accuracy", None),
-            "speed": section("Speed", "Calibration"),
-            "calibration": section("Calibration", "Estimator accuracy")}
+    positions = "## Position references\n" in results_md
+    blocks = {"run": f"commit {m.group(2)}, {m.group(1)}",
+              "accuracy": section("Estimator accuracy", "Position references" if positions else None),
+              "speed": section("Speed", "Calibration"),
+              "calibration": section("Calibration", "Estimator accuracy")}
+    if positions:
+        blocks["positions"] = section("Position references", None)
+    return blocks
 
 
 def splice(readme: str, blocks: dict) -> str:
