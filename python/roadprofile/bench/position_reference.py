@@ -13,10 +13,17 @@ accuracy benchmark's cell).
   perfect: the accelerometer's offset, learnt from the GPS. It has the filter's one-Gaussian
   prior (not the two-component one of speed_mixture.hpp) and no innovation monitor.
 
+With --synthetic N it also runs N synthetic drives per speed (constant speed, the plant's noise
+figures: GPS noise, x-accelerometer offset and noise; the estimator's filter with the true pitch),
+over the bump rows' 48 m, at the config's GPS rate and at twice it: the spread of what the seeds
+of the table are samples of.
+
 Rows where the car stops are left out (the estimator's standing logic is not in the references),
 and so are rows whose plant differs from the config the estimator has (the IMU pitched 1 deg).
 
     python -m roadprofile.bench.position_reference [--seeds 10] [--first-seed 1] [--scenario SUBSTR ...]
+                                                   [--synthetic N]
+    python -m roadprofile.bench.position_reference --seeds 0 --synthetic 200   # synthetic drives only
 """
 
 from __future__ import annotations
@@ -141,6 +148,44 @@ def references(log: str, config: Config) -> dict | None:
     return out
 
 
+def synthetic_drive(config: Config, speed_mps: float, gps_rate_hz: float, seed: int, length_m: float = 48.0):
+    """(GPS mean, true pitch) worst 10 m drift (cm) of one synthetic drive at constant speed."""
+    rng = np.random.default_rng(seed)
+    sim, e = config.simulation, config.estimator
+    rate = config.sensors["rate_hz"]
+    latency = config.sensors["speed_latency_s"]
+    t = np.arange(0.0, length_m / speed_mps, 1.0 / rate)
+    v = np.full(t.size, speed_mps)
+    s_true = v * t
+    accel = (rng.normal(0.0, sim.accel_bias_std_mps2)
+             + rng.normal(0.0, sim.accel_noise_density_mps2_per_rthz * np.sqrt(rate / 2.0), t.size))
+    gt = np.arange(0.0, t[-1], 1.0 / gps_rate_hz)
+    gv = speed_mps + rng.normal(0.0, sim.speed_noise_std_mps, gt.size)
+    v_mean = gps_mean_speed(t, v, gt, gv, latency)
+    ok = np.isfinite(v_mean)
+    s_mean = np.concatenate([[0.0], np.cumsum(0.5 * (v_mean[ok][1:] + v_mean[ok][:-1]) * np.diff(t[ok]))])
+    _, s_kf = kalman_speed_distance(t, accel, gt, gv, latency, e["gps_speed_sigma_mps"],
+                                    e["accel_noise_density_mps2_per_rthz"], e["accel_bias_sigma_mps2"],
+                                    e["accel_bias_drift_mps2_per_rts"], e["accel_x_offset_mps2"])
+    ok_kf = np.isfinite(s_kf)
+    return (position_drift_10m(s_true[ok], s_mean - s_true[ok])[0],
+            position_drift_10m(s_true[ok_kf], s_kf[ok_kf] - s_true[ok_kf])[0])
+
+
+def synthetic_table(config: Config, drives: int) -> str:
+    rate = config.sensors["speed_rate_hz"]
+    lines = [f"Synthetic drives ({drives} per line, 48 m at constant speed, the plant's noise figures): worst 10 m "
+             "position drift, cm, median (90th percentile).", "",
+             "| speed | GPS rate | GPS mean, perfect accelerometer | estimator's speed filter, true pitch |",
+             "|---|---|---|---|"]
+    for kph in (10, 30, 60):
+        for hz in (rate, 2 * rate):
+            r = np.array([synthetic_drive(config, kph / 3.6, hz, seed) for seed in range(drives)])
+            lines.append(f"| {kph} km/h | {hz:g} Hz | " + " | ".join(
+                f"{np.median(r[:, i]):.2f} ({np.percentile(r[:, i], 90):.2f})" for i in (0, 1)) + " |")
+    return "\n".join(lines)
+
+
 def estimator_drift(workdir: Path, log: Path, config: str | None) -> float:
     out = workdir / f"{log.stem}.out.lcmlog"
     cmd = [binary("roadprofile-estimator"), "--quiet", "--replay", str(log), "--output", str(out)]
@@ -154,14 +199,16 @@ def estimator_drift(workdir: Path, log: Path, config: str | None) -> float:
 
 def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--seeds", type=int, default=10, help="seeds per scenario (default 10)")
+    p.add_argument("--seeds", type=int, default=10, help="seeds per scenario (default 10; 0: synthetic drives only)")
     p.add_argument("--first-seed", type=int, default=1)
     p.add_argument("--scenario", action="append", help="only these scenarios (name substring; default: every row "
                    "whose plant is the config's and whose car does not stop)")
     p.add_argument("--per-seed", action="store_true", help="print each seed's figures too")
+    p.add_argument("--synthetic", type=int, default=0, metavar="N",
+                   help="also N synthetic drives per speed and GPS rate (default: none)")
     a = p.parse_args(argv)
     names = [n for n in SCENARIOS if (not a.scenario or any(s in n for s in a.scenario))
-             and not scenario_parts(n)[3] and not scenario_parts(n)[5]]
+             and not scenario_parts(n)[3] and not scenario_parts(n)[5]] if a.seeds > 0 else []
     table = {}
     t0 = time.monotonic()
     with tempfile.TemporaryDirectory() as tmp:
@@ -183,7 +230,11 @@ def main(argv=None) -> dict:
             if rows:
                 table[name] = {k: (float(np.median([r[k] for r in rows])), float(max(r[k] for r in rows)))
                                for k in rows[0]} | {"target": targets.get("position_drift_10m_cm")}
-    print(format_table(table, a.seeds))
+    if a.seeds > 0:
+        print(format_table(table, a.seeds))
+    if a.synthetic:
+        table["synthetic"] = synthetic_table(Config(), a.synthetic)
+        print("\n" + table["synthetic"])
     return table
 
 
@@ -192,8 +243,12 @@ def format_table(table: dict, seeds: int) -> str:
              "| scenario | target | GPS mean, perfect accelerometer | estimator's speed filter, true pitch | estimator |",
              "|---|---|---|---|---|"]
     for name, r in table.items():
+        if name == "synthetic":
+            continue
         cells = [f"{r[k][0]:.2f} ({r[k][1]:.2f})" for k in ("gps_mean", "true_pitch", "estimator")]
         lines.append(f"| {name} | {'-' if r['target'] is None else r['target']} | " + " | ".join(cells) + " |")
+    if "synthetic" in table:
+        lines += ["", table["synthetic"]]
     return "\n".join(lines)
 
 
