@@ -191,15 +191,17 @@ def test_live_on_lcm_gives_the_same_numbers_as_replay(bin_dir, tmp_path, bus_url
     again = {(p.sensor_id, p.utime): (p.height_m, p.distance_m, p.valid)
              for p in (decode_any(d) for d in channel_bytes(out, "ROAD_PROFILE"))}
     # UDP can lose a packet on a busy machine, and the logger and the estimator lose different
-    # ones. Up to the first sensor sample the logger missed, both saw the same inputs: there
+    # ones. Up to the first input the logger missed (a 200 Hz sensor sample or a 5 Hz GPS
+    # sample: a GPS sample moves every point after its instant), both saw the same inputs: there
     # every point must be identical.
-    sensor_utimes = {}
+    periods_us = {"IMU": 5000, "CORNER_ACCEL": 5000, "LASER_1": 5000, "LASER_2": 5000, "VEHICLE_SPEED": 200000}
+    utimes = {}
     for e in events:
-        if e.channel in ("IMU", "CORNER_ACCEL", "LASER_1", "LASER_2"):
-            sensor_utimes.setdefault(e.channel, []).append(decode_any(e.data).utime)
-    first_gap = min((u[i] for u in sensor_utimes.values() for i in range(1, len(u)) if u[i] - u[i - 1] > 5000),
-                    default=None)
-    compared = [p for p in live if first_gap is None or p.utime < first_gap - 5000]
+        if e.channel in periods_us:
+            utimes.setdefault(e.channel, []).append(decode_any(e.data).utime)
+    first_missing = min((u[i - 1] + periods_us[ch] for ch, u in utimes.items() for i in range(1, len(u))
+                         if u[i] - u[i - 1] > 1.5 * periods_us[ch]), default=None)
+    compared = [p for p in live if first_missing is None or p.utime < first_missing]
     assert len(compared) >= 0.9 * 2 * 500, f"only {len(compared)} points before the first lost input"
     for p in compared:
         assert again[(p.sensor_id, p.utime)] == (p.height_m, p.distance_m, p.valid)
