@@ -169,7 +169,15 @@ int live(const SystemConfig& config, const std::string& url, int queue, int cpu,
   // message is handed from LCM's receive thread to this one, and a wake-up across cores costs
   // more. In every bench run so far both threads on one core used less CPU than the receive thread
   // alone pinned (1.70 % against 1.92 %, median of 6 interleaved runs).
-  if (cpu == kStartCore) cpu = std::max(0, sched_getcpu());
+  if (cpu == kStartCore) {
+    // A default, not a request: if the start core cannot be had (no sched_getcpu, a cpuset that
+    // refuses it), run unpinned rather than not at all.
+    const int start_core = sched_getcpu();
+    if (start_core < 0 || !pin_to_core(start_core))
+      std::fprintf(stderr, "roadprofile-estimator: cannot stay on the start core (%s); running unpinned\n",
+                   std::strerror(errno));
+    cpu = kNoPinning;
+  }
   if (cpu >= 0 && !pin_to_core(cpu)) {
     std::cerr << "roadprofile-estimator: cannot run on CPU " << cpu << ": " << std::strerror(errno)
               << " (see nproc for the cores there are)\n";
