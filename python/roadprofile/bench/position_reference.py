@@ -122,54 +122,50 @@ def references(log: str, config: Config) -> dict | None:
     s_true = np.array([m.front_axle_distance_m for m in truth])
     v_true = np.array([m.speed_mps for m in truth])
     pitch = np.array([m.body_pitch_rad for m in truth])
-    e = config.estimator
-    if v_true.min() < e["min_speed_mps"]:
+    if v_true.min() < config.estimator["min_speed_mps"]:
         return None
     gt = (np.array([m.utime for m in gps]) - t0) * 1e-6
     gv = np.array([m.speed_mps for m in gps])
-    latency = config.sensors["speed_latency_s"]
-    # GPS mean: the distance integrates its speed from the first arrival on.
-    v_mean = gps_mean_speed(tt, v_true, gt, gv, latency)
-    ok = np.isfinite(v_mean)
-    s_mean = np.concatenate([[0.0], np.cumsum(0.5 * (v_mean[ok][1:] + v_mean[ok][:-1]) * np.diff(tt[ok]))])
-    out = {"gps_mean": position_drift_10m(s_true[ok], s_mean - s_true[ok])[0]}
     # True pitch: the plant's x accelerometer, f_x = a_x cos(theta) - (z'' + g) sin(theta), with
     # gravity removed through the true pitch (z'' is not in the truth: a second-order term).
     ti = (np.array([m.utime for m in imu]) - t0) * 1e-6
     fx = np.array([m.accel_mps2[0] for m in imu])
     th = np.interp(ti, tt, pitch)
     accel = (fx + GRAVITY_MPS2 * np.sin(th)) / np.cos(th)
-    _, s_kf = kalman_speed_distance(ti, accel, gt, gv, latency, e["gps_speed_sigma_mps"],
+    gps_mean, true_pitch = reference_drifts(config, tt, s_true, v_true, ti, accel, gt, gv)
+    return {"gps_mean": gps_mean, "true_pitch": true_pitch}
+
+
+def reference_drifts(config: Config, t_s, s_true, v_true, accel_t_s, accel_mps2, gps_t_s, gps_mps):
+    """(GPS mean, true pitch) worst 10 m drift (cm) against the true distance s_true at t_s, the
+    Kalman filter fed accel_mps2 at accel_t_s; the GPS and the filter's figures from the config."""
+    e = config.estimator
+    latency = config.sensors["speed_latency_s"]
+    # GPS mean: the distance integrates its speed from the first arrival on.
+    v_mean = gps_mean_speed(t_s, v_true, gps_t_s, gps_mps, latency)
+    ok = np.isfinite(v_mean)
+    s_mean = np.concatenate([[0.0], np.cumsum(0.5 * (v_mean[ok][1:] + v_mean[ok][:-1]) * np.diff(t_s[ok]))])
+    _, s_kf = kalman_speed_distance(accel_t_s, accel_mps2, gps_t_s, gps_mps, latency, e["gps_speed_sigma_mps"],
                                     e["accel_noise_density_mps2_per_rthz"], e["accel_bias_sigma_mps2"],
                                     e["accel_bias_drift_mps2_per_rts"], e["accel_x_offset_mps2"])
-    ok = np.isfinite(s_kf)
-    s_at = np.interp(ti[ok], tt, s_true)
-    out["true_pitch"] = position_drift_10m(s_at, s_kf[ok] - s_at)[0]
-    return out
+    ok_kf = np.isfinite(s_kf)
+    s_at = np.interp(accel_t_s[ok_kf], t_s, s_true)
+    return (position_drift_10m(s_true[ok], s_mean - s_true[ok])[0],
+            position_drift_10m(s_at, s_kf[ok_kf] - s_at)[0])
 
 
 def synthetic_drive(config: Config, speed_mps: float, gps_rate_hz: float, seed: int, length_m: float = 48.0):
     """(GPS mean, true pitch) worst 10 m drift (cm) of one synthetic drive at constant speed."""
     rng = np.random.default_rng(seed)
-    sim, e = config.simulation, config.estimator
+    sim = config.simulation
     rate = config.sensors["rate_hz"]
-    latency = config.sensors["speed_latency_s"]
     t = np.arange(0.0, length_m / speed_mps, 1.0 / rate)
     v = np.full(t.size, speed_mps)
-    s_true = v * t
     accel = (rng.normal(0.0, sim.accel_bias_std_mps2)
              + rng.normal(0.0, sim.accel_noise_density_mps2_per_rthz * np.sqrt(rate / 2.0), t.size))
     gt = np.arange(0.0, t[-1], 1.0 / gps_rate_hz)
     gv = speed_mps + rng.normal(0.0, sim.speed_noise_std_mps, gt.size)
-    v_mean = gps_mean_speed(t, v, gt, gv, latency)
-    ok = np.isfinite(v_mean)
-    s_mean = np.concatenate([[0.0], np.cumsum(0.5 * (v_mean[ok][1:] + v_mean[ok][:-1]) * np.diff(t[ok]))])
-    _, s_kf = kalman_speed_distance(t, accel, gt, gv, latency, e["gps_speed_sigma_mps"],
-                                    e["accel_noise_density_mps2_per_rthz"], e["accel_bias_sigma_mps2"],
-                                    e["accel_bias_drift_mps2_per_rts"], e["accel_x_offset_mps2"])
-    ok_kf = np.isfinite(s_kf)
-    return (position_drift_10m(s_true[ok], s_mean - s_true[ok])[0],
-            position_drift_10m(s_true[ok_kf], s_kf[ok_kf] - s_true[ok_kf])[0])
+    return reference_drifts(config, t, v * t, v, t, accel, gt, gv)
 
 
 def synthetic_table(config: Config, drives: int) -> str:
