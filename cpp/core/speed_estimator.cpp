@@ -33,7 +33,22 @@ void SpeedEstimator::propagate(int64_t utime, double accel_x) {
   const double dt = (utime - t_) * 1e-6;
   if (dt < 0) return;
   t_ = utime;
-  if (!have_gps_) return;  // no speed yet: distance stays where it is
+  if (!have_gps_) {
+    // No speed yet: the distance stays where it is, but the history keeps the accelerometer's
+    // integral (its offset's prior mean removed), so that the first GPS sample, whose instant is
+    // a latency before its arrival, can be carried to its arrival as every later one is. The
+    // acceleration is known all the same: the braking model's pitch reference needs it from the
+    // first sample (a braking that starts before the first GPS sample arrives is otherwise seen
+    // late, and learnt as a weak one).
+    if (fused_) {
+      a_ = accel_x - noise_.accel_bias_mean_mps2;
+      pre_gps_integral_mps_ += a_ * dt;
+      hist_[head_] = {t_, pre_gps_integral_mps_, 0.0, 0.0, 0.0};
+      head_ = (head_ + 1) % hist_.size();
+      count_ = std::min(count_ + 1, hist_.size());
+    }
+    return;
+  }
   const double v_prev = v_;
   if (fused_) {
     a_ = accel_x - b_;
@@ -89,11 +104,18 @@ bool SpeedEstimator::add_gps(int64_t utime, double speed) {
   const double r = noise_.gps_speed_sigma_mps * noise_.gps_speed_sigma_mps;
   if (!have_gps_) {
     have_gps_ = true;
-    v_ = speed;
+    // The speed at the sample's instant, carried to now by the accelerometer's integral since
+    // then (braking at 3 m/s^2, 0.1 s of latency is 0.3 m/s). The history before now becomes
+    // speeds the same way, so that a sample for an instant before this arrival can be weighed.
+    Entry then;
+    const bool carried = fused_ && entry_at(utime, &then);
+    const double at_sample = carried ? then.v : pre_gps_integral_mps_;
+    v_ = speed + (pre_gps_integral_mps_ - at_sample);
     pvv_ = r;
     pvb_ = 0.0;
     b_ = noise_.accel_bias_mean_mps2;
     pbb_ = noise_.accel_bias_sigma_mps2 * noise_.accel_bias_sigma_mps2;
+    for_entries_since(INT64_MIN, [&](Entry& e) { e = {e.utime, speed + (e.v - at_sample), r, 0.0, pbb_}; });
     // The first speed arrives late: assume it held since the estimator started, so distance
     // counts from the start and not from this arrival.
     s_ = started_ ? speed * std::max(0.0, (t_ - t_start_) * 1e-6) : 0.0;

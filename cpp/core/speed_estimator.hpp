@@ -110,6 +110,7 @@ class SpeedEstimator {
   int64_t t_ = 0, t_start_ = 0;
   double v_ = 0.0, s_ = 0.0, b_ = 0.0, a_ = 0.0, gps_hold_ = 0.0, measured_mps_ = 0.0, log_likelihood_ = 0.0;
   double pvv_ = 0.0, pvb_ = 0.0, pbb_ = 0.0;  // covariance of [v, b]
+  double pre_gps_integral_mps_ = 0.0;  // before the first GPS sample: the accelerometer's integral
   InnovationMonitor innovations_{kInnovationTimeConstantS, kInnovationThreshold};
 };
 

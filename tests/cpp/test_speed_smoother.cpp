@@ -246,3 +246,38 @@ TEST(SpeedEstimator, AnOffsetThatMovesLikeALongHillsGradeIsFollowed) {
   // the accelerometer's drift allows (kBiasDriftBoost = 1) lags the offset and drifts 30 cm.
   EXPECT_LT(worst, 0.15);
 }
+
+TEST(SpeedEstimator, TheFirstGpsSampleIsCarriedOverItsLatencyByTheAccelerometer) {
+  // GIVEN: the estimator starts while the car brakes at 3 m/s^2 from 15 m/s; an exact
+  // accelerometer; an exact 5 Hz GPS whose samples arrive 0.1 s after their instants (the
+  // first one, for the first instant, after 0.1 s of accelerometer samples).
+  SpeedEstimator est(true, kNoise, 0.5, 1.0);
+  const int64_t t0 = 1'000'000;
+  const double a = -3.0;
+  double worst_after_first = 0.0;
+  for (int k = 0; k <= 200; ++k) {
+    const double t = k * 0.005;
+    est.propagate(t0 + k * 5000, a);
+    // The sample for instant 0.2 j s arrives at 0.2 j + 0.1 s.
+    if (k >= 20 && (k - 20) % 40 == 0) est.add_gps(t0 + (k - 20) * 5000, 15.0 + a * (t - 0.1));
+    if (k >= 20 && k < 60) worst_after_first = std::max(worst_after_first, std::abs(est.speed_mps() - (15.0 + a * t)));
+  }
+  // THEN: from the first sample's arrival on the speed is right (taking the sample as the speed
+  // at its arrival was 0.3 m/s off until the next one), and so it stays.
+  EXPECT_LT(worst_after_first, 1e-6);
+  EXPECT_NEAR(est.speed_mps(), 15.0 + a * 1.0, 1e-6);
+}
+
+TEST(SpeedEstimator, TheAccelerationIsKnownBeforeTheFirstSpeed) {
+  // GIVEN: braking at 3 m/s^2 from the first accelerometer sample, no GPS sample yet
+  // THEN: the longitudinal acceleration (the braking model's input) is the accelerometer's, its
+  // offset's prior mean removed, from the first sample on; the speed and distance wait for the GPS.
+  SpeedNoise noise = kNoise;
+  noise.accel_bias_mean_mps2 = 0.02;
+  SpeedEstimator est(true, noise, 0.5, 1.0);
+  for (int k = 0; k < 20; ++k) {
+    est.propagate(1'000'000 + k * 5000, -3.0);
+    EXPECT_DOUBLE_EQ(est.accel_mps2(), -3.0 - 0.02);
+  }
+  EXPECT_EQ(est.distance_m(), 0.0);
+}

@@ -50,6 +50,25 @@ def test_bump_accuracy_meets_the_targets_and_halves_the_papers_error(bin_dir, si
     assert np.median(paper_after) > 0.5 and np.median(after) <= 0.5 * np.median(paper_after)
 
 
+def test_a_drive_that_starts_braking_is_compensated_as_well_as_one_that_brakes_later(bin_dir, sim_log, tmp_path):
+    """The braking starts with the drive (40 -> 10 km/h at 3 m/s^2 from 0.01 s, before the first
+    GPS sample arrives): the braking model must see it from the first accelerometer sample, or the
+    braking gain learns the late onset as a weak braking and every pitch is 5 mrad short (1.4 mm
+    RMS, 2.9 mm bump height error). The braking target (0.5 mm) on the median, and the 10 km/h
+    bump height target (the car reaches the bump at 10 km/h)."""
+    rms, bump = [], []
+    for seed in (11, 12, 13):
+        log = sim_log(f"brake_start_{seed}", "--road", "bump", "--speed-kph", "40", "--brake-mps2", "3",
+                      "--brake-at-s", "0.01", "--to-kph", "10", "--seed", str(seed))
+        out = tmp_path / f"b{seed}.lcmlog"
+        assert replay(bin_dir, log, out).returncode == 0
+        s = score_log(str(out), bump=BUMP)["lasers"]
+        rms.append(max(v.rms_mm for v in s.values()))
+        bump.append(max(v.bump_height_error_mm for v in s.values()))
+    assert np.median(rms) <= 0.5 and max(rms) <= 1.0, rms
+    assert np.median(bump) <= 1.5 and max(bump) <= 3.0, bump
+
+
 def test_offline_mode_is_as_accurate_and_holds_the_position_better_at_10_kph(bin_dir, sim_log, tmp_path):
     """--offline smooths the speed over the whole log: at 10 km/h the road position over any 10 m
     is within the 8 cm target on every seed (the causal filter's start-up is near it); heights and

@@ -7,9 +7,7 @@ from roadprofile.bench.position_reference import gps_mean_speed, kalman_speed_di
 
 def drive(seconds=10.0, rate_hz=200.0, gps_hz=5.0):
     t = np.arange(0.0, seconds, 1.0 / rate_hz)
-    # Constant for the first second: the filter (as the estimator's) starts from its first GPS
-    # sample as it arrives, without the speed's change over the latency.
-    v = 8.0 + 0.5 * np.sin(0.3 * np.maximum(t - 1.0, 0.0))
+    v = 8.0 + 0.5 * np.sin(0.3 * t)
     # The mean acceleration over each step: Euler integration of it gives the true speed exactly.
     a = np.concatenate([[0.0], np.diff(v) / np.diff(t)])
     gt = t[:: int(rate_hz / gps_hz)]

@@ -40,9 +40,9 @@ SCENARIOS = {
     # loses when the braking load transfer is 10 % off (braking_gain.hpp learns it from the gyro).
     "braking, plant CG 10 % higher": (["--road", "bump", "--speed-kph", "40", "--brake-mps2", "3", "--brake-at-s", "1.5"],
                                       BUMP, {}, {"cg_height_m": 1.1}),
-    # Robustness, open (issue #4): the braking starts with the drive (40 -> 10 km/h at 3 m/s^2
-    # from 0.01 s), inside the start-up warm-up: the pitch filters take the braking's pitch
-    # partly as gyro bias and the speed filter g times their error as offset. No target.
+    # Robustness: the braking starts with the drive (40 -> 10 km/h at 3 m/s^2 from 0.01 s), before
+    # the first GPS sample arrives and inside the start-up warm-up. No target (the car is at
+    # 10 km/h at the bump).
     "braking from the start, 40 to 10 km/h": (["--road", "bump", "--speed-kph", "40", "--brake-mps2", "3",
                                                "--brake-at-s", "0.01", "--to-kph", "10"], BUMP, {}),
     # Robustness: a 2 m x 100 m hill (grade up to 6.3 %) from 100 m on. The whole car pitches with

@@ -68,6 +68,9 @@ def kalman_speed_distance(t_s, accel_mps2, gps_t_s, gps_mps, latency_s, gps_sigm
     r = gps_sigma_mps ** 2
     qa, qb = accel_density ** 2, bias_drift ** 2
     arrival = gps_t_s + latency_s
+    # Before the first GPS sample: the accelerometer's integral (the offset's prior mean removed).
+    dt_all = np.diff(t_s, prepend=t_s[0])
+    integral = np.cumsum((accel_mps2 - bias_mean_mps2) * dt_all)
     g = 0
     have = False
     b = bias_mean_mps2
@@ -83,9 +86,13 @@ def kalman_speed_distance(t_s, accel_mps2, gps_t_s, gps_mps, latency_s, gps_sigm
             z, tz = gps_mps[g], gps_t_s[g]
             g += 1
             if not have:
-                # As the estimator: the first sample is the speed since the start.
+                # As the estimator: the first sample is carried to now (and the history before
+                # now made speeds) by the accelerometer's integral since its instant, and its
+                # speed counts for the distance since the start.
                 have = True
-                v[i], pvv[i], pvb[i], pbb[i] = z, r, 0.0, bias_sigma_mps2 ** 2
+                at_sample = np.interp(tz, t_s[:i + 1], integral[:i + 1])
+                v[:i + 1] = z + (integral[:i + 1] - at_sample)
+                pvv[:i + 1], pvb[:i + 1], pbb[:i + 1] = r, 0.0, bias_sigma_mps2 ** 2
                 s[i] = z * (t_s[i] - t_s[0])
                 continue
             k = max(0, min(i, int(np.searchsorted(t_s, tz, side="right")) - 1))
