@@ -12,6 +12,7 @@ add_library(rp_core STATIC
   core/pitch_filters.cpp
   core/braking_gain.cpp
   core/body_history.cpp
+  core/corner_resampler.cpp
   core/preview_map.cpp
   core/estimator.cpp
 )

@@ -32,6 +32,11 @@ class BodyHistory {
     if (count_ < buf_.size()) ++count_;
   }
   bool empty() const { return count_ == 0; }
+  // Overwrites the newest state (a step taken again); push() if there is none.
+  void replace_newest(const BodyState& s) {
+    if (count_ == 0) { push(s); return; }
+    buf_[(head_ + buf_.size() - 1) % buf_.size()] = s;
+  }
   const BodyState& newest() const { return at(0); }
   // The state at utime: interpolated between stored states, or extrapolated linearly from the
   // newest two by at most max_extrapolate_us. Returns false when utime is outside that range.

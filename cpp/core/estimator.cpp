@@ -44,6 +44,8 @@ Estimator::Estimator(const SystemConfig& c)
       history_(static_cast<size_t>(std::ceil(std::max(1.0, 2.0 * c.estimator.reorder_window_s) * c.sensors.rate_hz)) + 8),
       map_(c.estimator.preview_spacing_m, max_footprint_ahead_m(c) + kPreviewBehindAxleM + 5.0,
            static_cast<int>(c.lasers.size())),
+      corners_(2 * period_us_),
+      before_provisional_(c.estimator, c.vehicle, 1.0 / c.sensors.rate_hz),
       last_laser_utime_(c.lasers.size(), INT64_MIN),
       laser_backwards_(c.lasers.size(), 0) {
   for (const LaserParams& l : c.lasers) mounts_.push_back(LaserMount::from_params(l, c.vehicle));
@@ -77,7 +79,9 @@ void Estimator::restart(int64_t utime) {
   complementary_ = ComplementaryBodyMotion(config_.estimator, config_.vehicle, 1.0 / config_.sensors.rate_hz);
   history_.clear();
   map_.clear();
-  have_pending_imu_ = have_corner_ = false;
+  have_pending_imu_ = false;
+  corners_.clear();
+  provisional_.active = false;
   last_imu_utime_ = last_corner_utime_ = last_speed_utime_ = INT64_MIN;
   std::fill(last_laser_utime_.begin(), last_laser_utime_.end(), INT64_MIN);
   imu_backwards_ = corner_backwards_ = speed_backwards_ = 0;
@@ -99,11 +103,11 @@ InputResult Estimator::add_imu(const ImuSample& s) {
   if (!monotonic(s.utime, &last_imu_utime_, &imu_backwards_)) return InputResult::kRejected;
   newest_utime_ = std::max(newest_utime_, s.utime);
   if (have_pending_imu_) flush_pending_imu();
-  if (have_corner_ && std::llabs(corner_.utime - s.utime) < period_us_ / 2) {
-    process_inertial(s, &corner_);
-    have_corner_ = false;
+  CornerAccelSample c;
+  if (corners_.at(s.utime, &c)) {
+    process_inertial(s, &c);
   } else {
-    pending_imu_ = s;
+    pending_imu_ = s;  // its corner sample has not come yet
     have_pending_imu_ = true;
   }
   return InputResult::kAccepted;
@@ -114,12 +118,13 @@ InputResult Estimator::add_corner_accel(const CornerAccelSample& s) {
     return InputResult::kInvalid;
   if (!monotonic(s.utime, &last_corner_utime_, &corner_backwards_)) return InputResult::kRejected;
   newest_utime_ = std::max(newest_utime_, s.utime);
-  if (have_pending_imu_ && std::llabs(pending_imu_.utime - s.utime) < period_us_ / 2) {
+  corners_.push(s);
+  CornerAccelSample c;
+  if (have_pending_imu_ && corners_.at(pending_imu_.utime, &c)) {
     have_pending_imu_ = false;
-    process_inertial(pending_imu_, &s);
-  } else {
-    corner_ = s;  // the IMU sample of this instant has not come yet
-    have_corner_ = true;
+    process_inertial(pending_imu_, &c);
+  } else if (provisional_.active && corners_.at(provisional_.state.utime, &c)) {
+    retake_with_corners(c);
   }
   return InputResult::kAccepted;
 }
@@ -127,6 +132,36 @@ InputResult Estimator::add_corner_accel(const CornerAccelSample& s) {
 void Estimator::flush_pending_imu() {
   have_pending_imu_ = false;
   process_inertial(pending_imu_, nullptr);
+}
+
+double Estimator::fused_accel_z_mps2(double imu_accel_z_mps2, const CornerAccelSample& corner) const {
+  const VehicleParams& v = config_.vehicle;
+  const double f_front = 0.5 * (corner.body_mps2[0] + corner.body_mps2[1]);
+  const double f_rear = 0.5 * (corner.body_mps2[2] + corner.body_mps2[3]);
+  const double f_cg = (v.cg_to_rear_axle_m() * f_front + v.cg_to_front_axle_m * f_rear) / v.wheelbase_m;
+  return corner_weight_ * f_cg + (1.0 - corner_weight_) * imu_accel_z_mps2;
+}
+
+void Estimator::retake_with_corners(const CornerAccelSample& corner) {
+  // The same step from the same state, with the corners fused in. Nothing else of the step
+  // depends on them: the speed filter's input, the road under the wheels and the validity are
+  // the provisional step's. Laser samples already given out used the provisional body state,
+  // one step of a few micrometres' difference at most.
+  provisional_.active = false;
+  InertialInput in = provisional_.in;
+  in.accel_z_mps2 = fused_accel_z_mps2(in.accel_z_imu_mps2, corner);
+  ComplementaryBodyMotion retaken = before_provisional_;
+  const BodyMotion m = retaken.step(in);
+  if (!std::isfinite(m.heave_m) || !std::isfinite(m.pitch_rad) || !std::isfinite(m.low_freq_pitch_rad) ||
+      !std::isfinite(m.speed_pitch_rad))
+    return;  // keep the provisional step
+  complementary_ = retaken;
+  speed_pitch_rad_ = m.speed_pitch_rad;
+  BodyState b = provisional_.state;
+  b.heave_m = m.heave_m;
+  b.pitch_rad = low_freq_pitch_profile_ ? m.low_freq_pitch_rad : m.pitch_rad;
+  history_.replace_newest(b);
+  last_corner_used_utime_ = b.utime;
 }
 
 void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* corner) {
@@ -166,11 +201,7 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
   in.accel_z_imu_mps2 = imu.accel_mps2[2];
   in.accel_z_mps2 = imu.accel_mps2[2];
   if (corner) {
-    const VehicleParams& v = config_.vehicle;
-    const double f_front = 0.5 * (corner->body_mps2[0] + corner->body_mps2[1]);
-    const double f_rear = 0.5 * (corner->body_mps2[2] + corner->body_mps2[3]);
-    const double f_cg = (v.cg_to_rear_axle_m() * f_front + v.cg_to_front_axle_m * f_rear) / v.wheelbase_m;
-    in.accel_z_mps2 = corner_weight_ * f_cg + (1.0 - corner_weight_) * imu.accel_mps2[2];
+    in.accel_z_mps2 = fused_accel_z_mps2(imu.accel_mps2[2], *corner);
     last_corner_used_utime_ = imu.utime;
   }
   in.pitch_rate_radps = imu.gyro_radps[1];
@@ -188,6 +219,13 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
     in.road_rear_known = road_rear_known_;
   }
 
+  // Without corners in complementary mode the step is provisional: it is taken again if the
+  // corner sample of its instant comes before the next step.
+  provisional_.active = !paper_ && !corner;
+  if (provisional_.active) {
+    before_provisional_ = complementary_;
+    provisional_.in = in;
+  }
   BodyMotion m = paper_ ? paper_motion_.step(in) : complementary_.step(in);
   if (!std::isfinite(m.heave_m) || !std::isfinite(m.pitch_rad) || !std::isfinite(m.low_freq_pitch_rad) ||
       !std::isfinite(m.speed_pitch_rad)) {
@@ -196,6 +234,7 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
     complementary_ = ComplementaryBodyMotion(config_.estimator, config_.vehicle, dt);
     settle_until_utime_ = imu.utime + static_cast<int64_t>(kSettleAfterGapS * 1e6);
     m = {0.0, 0.0, 0.0, 0.0};
+    provisional_.active = false;
   }
   speed_pitch_rad_ = m.speed_pitch_rad;
 
@@ -212,6 +251,7 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
   b.valid = speed_.initialised() && imu.utime >= settle_until_utime_ &&
             (paper_ || speed_.speed_sigma_mps() < config_.estimator.max_speed_sigma_mps);
   history_.push(b);
+  if (provisional_.active) provisional_.state = b;
 }
 
 InputResult Estimator::add_speed(const SpeedSample& s) {

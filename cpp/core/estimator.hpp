@@ -16,6 +16,7 @@
 #include "core/beam_geometry.hpp"
 #include "core/body_history.hpp"
 #include "core/body_motion.hpp"
+#include "core/corner_resampler.hpp"
 #include "core/params.hpp"
 #include "core/preview_map.hpp"
 #include "core/samples.hpp"
@@ -93,6 +94,9 @@ class Estimator {
 
  private:
   void process_inertial(const ImuSample& imu, const CornerAccelSample* corner);
+  // The fused vertical specific force at the CG from the IMU's and the corners' (eq. in the ctor).
+  double fused_accel_z_mps2(double imu_accel_z_mps2, const CornerAccelSample& corner) const;
+  void retake_with_corners(const CornerAccelSample& corner);
   void flush_pending_imu();
   void restart(int64_t utime);
   bool monotonic(int64_t utime, int64_t* last, int* backwards_run);
@@ -111,8 +115,16 @@ class Estimator {
 
   bool have_pending_imu_ = false;
   ImuSample pending_imu_;
-  bool have_corner_ = false;
-  CornerAccelSample corner_;
+  CornerResampler corners_;
+  // The newest inertial step, when it had to go without corners (a laser or GPS sample, or the
+  // next IMU sample, needed it before the corner sample of its instant came): what it takes to
+  // step again with them once that sample comes (retake_with_corners).
+  struct ProvisionalStep {
+    bool active = false;
+    InertialInput in;
+    BodyState state;
+  } provisional_;
+  ComplementaryBodyMotion before_provisional_;  // the body filter's state before that step
   int64_t last_imu_utime_ = INT64_MIN, last_corner_utime_ = INT64_MIN, last_speed_utime_ = INT64_MIN;
   std::vector<int64_t> last_laser_utime_;
   int imu_backwards_ = 0, corner_backwards_ = 0, speed_backwards_ = 0;

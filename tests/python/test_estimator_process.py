@@ -69,6 +69,35 @@ def test_a_drive_that_starts_braking_is_compensated_as_well_as_one_that_brakes_l
     assert np.median(bump) <= 1.5 and max(bump) <= 3.0, bump
 
 
+def test_corner_messages_after_the_lasers_of_their_instant_change_nothing(bin_dir, sim_log, tmp_path):
+    """The plant sends IMU, CORNER_ACCEL, LASER_1, LASER_2 at each instant; another simulator or
+    car may send the corners last. The heights must be the same (the inertial step the lasers
+    needed is taken again once its corners come, to micrometres), and the corners count as used:
+    before, they were dropped (status: no corner accelerometers, heights 30 % worse)."""
+    log = sim_log("bump30_11", "--road", "bump", "--speed-kph", "30", "--seed", "11")
+    late = tmp_path / "corners_late.lcmlog"
+    out_w = lcm.EventLog(str(late), "w", overwrite=True)
+    group = []
+    def flush():
+        for e in sorted(group, key=lambda e: e.channel == "CORNER_ACCEL"):  # stable: corners last
+            out_w.write_event(e.timestamp, e.channel, e.data)
+        group.clear()
+    for e in lcm.EventLog(str(log), "r"):
+        if group and e.timestamp != group[0].timestamp:
+            flush()
+        group.append(e)
+    flush()
+    out_w.close()
+    heights, flags = {}, {}
+    for name, src in (("plant order", log), ("corners last", late)):
+        out = tmp_path / f"{name}.lcmlog"
+        assert replay(bin_dir, src, out).returncode == 0
+        heights[name] = np.array([decode_any(d).height_m for d in channel_bytes(out, "ROAD_PROFILE")])
+        flags[name] = [decode_any(d).fault_flags for d in channel_bytes(out, "ESTIMATOR_STATUS")][-1]
+    np.testing.assert_allclose(heights["corners last"], heights["plant order"], rtol=0, atol=2e-6)
+    assert not flags["corners last"] & (1 << 3), "no corner accelerometers (faults::kNoCornerAccel)"
+
+
 def test_offline_mode_is_as_accurate_and_holds_the_position_better_at_10_kph(bin_dir, sim_log, tmp_path):
     """--offline smooths the speed over the whole log: at 10 km/h the road position over any 10 m
     is within the 8 cm target on every seed (the causal filter's start-up is near it); heights and
