@@ -1,6 +1,6 @@
-// The corner accelerometers at the IMU's instants, whatever the order their messages come in and
-// whatever their sampling phase: the resampler on its own, then the estimator fed one heaving
-// drive in different message orders.
+// Sensors that are not synchronised: the corner accelerometers at the IMU's instants, whatever the
+// order their messages come in and whatever their sampling phase (the resampler on its own, then
+// the estimator fed one heaving drive in different message orders).
 #include <gtest/gtest.h>
 
 #include <algorithm>
