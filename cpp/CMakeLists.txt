@@ -7,6 +7,7 @@ add_library(rp_core STATIC
   core/speed_estimator.cpp
   core/speed_mixture.cpp
   core/speed_smoother.cpp
+  core/grade_model.cpp
   core/suspension_model.cpp
   core/body_motion.cpp
   core/pitch_filters.cpp

@@ -92,6 +92,7 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   if (!started_) {
     projection_pitch_.reset(ref);
     speed_pitch_.reset(brake_ref);
+    grade_speed_pitch_.reset(brake_ref);
     if (offsets_known_) profile_pitch_.restart_state(ref); else profile_pitch_.reset(ref);
     q_prev_ = in.pitch_rate_radps;
     started_ = true;
@@ -111,6 +112,10 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   const double theta_speed =
       bias_learnt ? speed_pitch_.step_robust(q_prev_, q, brake_ref, w_now, w_bias, kSpeedGradeRobustness, in.dt_s)
                   : speed_pitch_.step(q_prev_, q, brake_ref, w_now, w_bias, in.dt_s);
+  const double w_grade = warmed_up(kGradePitchRateRadps, kWarmupPitchRateRadps, elapsed_s_, kWarmupPitchTimeConstantS);
+  const double theta_grade =
+      bias_learnt ? grade_speed_pitch_.step_robust(q_prev_, q, brake_ref, w_grade, w_grade, kGradeModelRobustness, in.dt_s)
+                  : grade_speed_pitch_.step(q_prev_, q, brake_ref, w_now, w_bias, in.dt_s);
   const double pitch =
       bias_learnt ? profile_pitch_.step_robust(q_prev_, q, ref, w_now, w_bias, kGradeRobustness, in.dt_s)
                   : profile_pitch_.step(q_prev_, q, ref, w_now, w_bias, in.dt_s);
@@ -125,7 +130,9 @@ BodyMotion ComplementaryBodyMotion::step(const InertialInput& in) {
   const double a_z = c * in.accel_z_mps2 - s * in.accel_x_mps2 - kGravityMps2;
   const double model_accel = with_braking(model_.heave_accel_mps2(), brake_model_.heave_accel_mps2());
   const double z = model_heave_m() + heave_.step(a_z - model_accel, in.dt_s);
-  return {z, pitch, theta, theta_speed};
+  BodyMotion out{z, pitch, theta, theta_speed};
+  out.grade_speed_pitch_rad = theta_grade;
+  return out;
 }
 
 }  // namespace roadprofile

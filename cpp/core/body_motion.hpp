@@ -32,6 +32,7 @@ struct BodyMotion {
                                     // for calibrating the beam angle (a constant)
   double speed_pitch_rad = 0.0;     // the pitch that projects gravity out of the x accelerometer
                                     // for the speed filter (see ComplementaryBodyMotion)
+  double grade_speed_pitch_rad = 0.0;  // the same, following a slow grade (grade_model.hpp)
 };
 
 constexpr double kGravityMps2 = 9.80665;
@@ -104,6 +105,7 @@ class ComplementaryBodyMotion {
   ThirdOrderPitchFilter profile_pitch_;
   PiPitchFilter projection_pitch_;
   PiPitchFilter speed_pitch_;
+  PiPitchFilter grade_speed_pitch_;
   double q_prev_ = 0.0;
   double elapsed_s_ = 0.0;
   bool started_ = false;
@@ -149,6 +151,15 @@ constexpr RobustReference kGradeRobustness{0.005, 1e-5, 60.0, 30.0, 0.005};
 // the plain band: there it cost 0.01 mm of RMS at 10 km/h and gained nothing.
 constexpr RobustReference kSpeedGradeRobustness{0.005, 1e-5, 60.0, 30.0, 0.0015};
 constexpr double kGradeTrustAfterS = 5.0 * kWarmupPitchTimeConstantS;
+// The grade model's speed pitch (grade_model.hpp): after the warm-up its reference's corner is a
+// tenth of the flat-road one (0.03 rad/s, a time constant of 33 s: a hill's grade is followed by
+// the gyro), its bias moves only at the gyro's drift rate (bias band 0: a grade's rate is not
+// learnt as bias), and it never returns to the plain filter (a 30 s pull to level in the middle
+// of a long hill left a 15 mrad step). Quick evaluation of these values on the long hill, 10
+// seeds: 10.78 -> 7.46 cm per 10 m; a corner of 0.1 rad/s: 8.66 (used alone, without the model
+// choice).
+constexpr double kGradePitchRateRadps = 0.03;
+constexpr RobustReference kGradeModelRobustness{0.005, 1e-5, 1e12, 30.0, 0.0};
 // Corner of the road-level high-pass on the model's road input, relative to the heave corner.
 constexpr double kRoadLevelCornerRatio = 3.0;
 

@@ -39,6 +39,7 @@ Estimator::Estimator(const SystemConfig& c)
       period_us_(static_cast<int64_t>(std::llround(1e6 / c.sensors.rate_hz))),
       speed_(!paper_, speed_noise(c.estimator), c.estimator.min_speed_mps,
              std::max(1.0, 2.0 * c.estimator.reorder_window_s)),
+      grade_model_(speed_noise(c.estimator), c.estimator.min_speed_mps, std::max(1.0, 2.0 * c.estimator.reorder_window_s)),
       paper_motion_(c.estimator),
       complementary_(c.estimator, c.vehicle, 1.0 / c.sensors.rate_hz),
       history_(static_cast<size_t>(std::ceil(std::max(1.0, 2.0 * c.estimator.reorder_window_s) * c.sensors.rate_hz)) + 8),
@@ -90,7 +91,9 @@ void Estimator::restart(int64_t utime) {
   settle_until_utime_ = utime + static_cast<int64_t>(kSettleAfterGapS * 1e6);
   newest_utime_ = utime;
   clock_reset_utime_ = utime;
-  speed_pitch_rad_ = 0.0;
+  speed_pitch_rad_ = grade_speed_pitch_rad_ = 0.0;
+  grade_model_ = GradeModelSelector(speed_noise(config_.estimator), config_.estimator.min_speed_mps,
+                                    std::max(1.0, 2.0 * config_.estimator.reorder_window_s));
   road_front_known_ = road_rear_known_ = false;
   if (recorder_) recorder_->begin_segment();
   ++track_segment_;
@@ -153,10 +156,11 @@ void Estimator::retake_with_corners(const CornerAccelSample& corner) {
   ComplementaryBodyMotion retaken = before_provisional_;
   const BodyMotion m = retaken.step(in);
   if (!std::isfinite(m.heave_m) || !std::isfinite(m.pitch_rad) || !std::isfinite(m.low_freq_pitch_rad) ||
-      !std::isfinite(m.speed_pitch_rad))
+      !std::isfinite(m.speed_pitch_rad) || !std::isfinite(m.grade_speed_pitch_rad))
     return;  // keep the provisional step
   complementary_ = retaken;
   speed_pitch_rad_ = m.speed_pitch_rad;
+  grade_speed_pitch_rad_ = m.grade_speed_pitch_rad;
   BodyState b = provisional_.state;
   b.heave_m = m.heave_m;
   b.pitch_rad = low_freq_pitch_profile_ ? m.low_freq_pitch_rad : m.pitch_rad;
@@ -174,6 +178,7 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
       // of the sensors' offsets) and let them settle.
       paper_motion_ = PaperBodyMotion(config_.estimator);
       complementary_.restart_after_gap();
+      grade_model_.forget_evidence();
       // The road measured before the gap is on the old heave's reference: the wheels would roll
       // from it onto the new one, a step the model would answer with a transient.
       map_.clear();
@@ -188,8 +193,14 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
   // (g + a_z) sin(theta) and f_z = a_x sin(theta) + (g + a_z) cos(theta): a_x = f_x cos + f_z sin.
   const double accel_x_meas = imu.accel_mps2[0] * std::cos(speed_pitch_rad_) + imu.accel_mps2[2] * std::sin(speed_pitch_rad_);
   speed_.propagate(imu.utime, accel_x_meas);
+  if (!paper_) {
+    const double accel_x_grade = imu.accel_mps2[0] * std::cos(grade_speed_pitch_rad_) +
+                                 imu.accel_mps2[2] * std::sin(grade_speed_pitch_rad_);
+    grade_model_.propagate(imu.utime, accel_x_meas, accel_x_grade, speed_.distance_m());
+  }
   if (recorder_) recorder_->add_accel(imu.utime, accel_x_meas);
-  const double speed_mps = speed_.speed_mps(), distance_m = speed_.distance_m();
+  const double speed_mps = speed_.speed_mps();
+  const double distance_m = paper_ ? speed_.distance_m() : grade_model_.distance_m();
   const bool stopped = speed_.stopped();
   double output_distance_m = distance_m, smoothed_speed_mps = 0.0;
   if (track_ && !track_->at(track_segment_, imu.utime, &track_cursor_, &smoothed_speed_mps, &output_distance_m))
@@ -228,7 +239,7 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
   }
   BodyMotion m = paper_ ? paper_motion_.step(in) : complementary_.step(in);
   if (!std::isfinite(m.heave_m) || !std::isfinite(m.pitch_rad) || !std::isfinite(m.low_freq_pitch_rad) ||
-      !std::isfinite(m.speed_pitch_rad)) {
+      !std::isfinite(m.speed_pitch_rad) || !std::isfinite(m.grade_speed_pitch_rad)) {
     // Cannot happen with finite inputs; if it ever does, restart rather than publish NaN.
     paper_motion_ = PaperBodyMotion(config_.estimator);
     complementary_ = ComplementaryBodyMotion(config_.estimator, config_.vehicle, dt);
@@ -237,6 +248,7 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
     provisional_.active = false;
   }
   speed_pitch_rad_ = m.speed_pitch_rad;
+  grade_speed_pitch_rad_ = m.grade_speed_pitch_rad;
 
   BodyState b;
   b.utime = imu.utime;
@@ -263,6 +275,7 @@ InputResult Estimator::add_speed(const SpeedSample& s) {
     return InputResult::kLate;
   if (have_pending_imu_) flush_pending_imu();
   if (!speed_.add_gps(s.utime, s.speed_mps)) return InputResult::kLate;
+  if (!paper_) grade_model_.add_gps(s.utime, s.speed_mps);
   if (recorder_) recorder_->add_gps(s.utime, speed_.measured_mps());
   last_gps_utime_ = s.utime;
   return InputResult::kAccepted;

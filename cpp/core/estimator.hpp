@@ -17,6 +17,7 @@
 #include "core/body_history.hpp"
 #include "core/body_motion.hpp"
 #include "core/corner_resampler.hpp"
+#include "core/grade_model.hpp"
 #include "core/params.hpp"
 #include "core/preview_map.hpp"
 #include "core/samples.hpp"
@@ -107,6 +108,7 @@ class Estimator {
   std::vector<LaserMount> mounts_;
   double corner_weight_;  // weight of the corners' CG estimate against the IMU's (equal sensors)
   SpeedMixture speed_;
+  GradeModelSelector grade_model_;  // complementary mode: the distance on a slow grade
   PaperBodyMotion paper_motion_;
   ComplementaryBodyMotion complementary_;
   BodyHistory history_;
@@ -137,6 +139,7 @@ class Estimator {
   int64_t newest_utime_ = INT64_MIN;
   int64_t clock_reset_utime_ = INT64_MIN;
   double speed_pitch_rad_ = 0.0;  // the previous step's pitch for the x accelerometer (speed)
+  double grade_speed_pitch_rad_ = 0.0;  // the same for the grade model
   bool low_freq_pitch_profile_ = false;
   double road_front_m_ = 0.0, road_rear_m_ = 0.0;
   bool road_front_known_ = false, road_rear_known_ = false;

@@ -94,3 +94,30 @@ TEST(ComplementaryBodyMotion, TheSpeedAndProfilePitchFollowTheGyroUpAHillTheRefe
   EXPECT_LT(worst, 0.002);
   EXPECT_LT(worst_profile, 0.002);
 }
+
+TEST(ComplementaryBodyMotion, TheGradeModelsPitchFollowsALongHillThatTheSpeedsPitchTakesForLevel) {
+  // GIVEN: 12 s of flat road, then the bench's long hill at 30 km/h: 20 m over 1500 m (a raised
+  // cosine, grade up to 42 mrad, changing at most 1.5 mrad/s); the gyro sees it exactly
+  const EstimatorParams p;
+  const VehicleParams v;
+  ComplementaryBodyMotion body(p, v, kDt);
+  const double speed = 30 / 3.6, start = 100.0, height = 20.0, length = 1500.0;
+  auto grade = [&](double x) {
+    return (x > start && x < start + length) ? M_PI * height / length * std::sin(2 * M_PI * (x - start) / length) : 0.0;
+  };
+  double worst_grade_model = 0.0, worst_speed = 0.0, theta_prev = 0.0;
+  for (int k = 0; k < static_cast<int>(100.0 / kDt); ++k) {  // up the hill and over its top
+    const double x = k * kDt * speed;
+    const double theta = -std::atan(grade(x));
+    InertialInput in = level_body(speed);
+    in.pitch_rate_radps = (theta - theta_prev) / kDt;
+    theta_prev = theta;
+    const BodyMotion m = body.step(in);
+    worst_grade_model = std::max(worst_grade_model, std::abs(m.grade_speed_pitch_rad - theta));
+    worst_speed = std::max(worst_speed, std::abs(m.speed_pitch_rad - theta));
+  }
+  // THEN: the speed's pitch takes most of the grade for level (the flat-road filter's reference
+  // wins over a grade this slow), the grade model's follows it to a few mrad (grade_model.hpp)
+  EXPECT_GT(worst_speed, 0.03);
+  EXPECT_LT(worst_grade_model, 0.005);
+}
