@@ -7,6 +7,14 @@ namespace roadprofile {
 
 namespace {
 constexpr double kGateSigmas = 5.0;  // innovation gate of the GPS update
+// An accelerometer silent longer than this is a gap (the estimator's own gap is its
+// sensor_timeout_s, 0.1 s by default): one sample's reading does not stand for the whole gap.
+// Integrated over a 5 s gap, a 0.3 m/s^2 noise spike put 1.5 m/s into the speed and 3.75 m into
+// the distance. So the speed is held over a gap (the GPS samples that came during it correct it,
+// as a speed-only measurement: without the acceleration in between they say nothing of the
+// offset) and becomes uncertain by an unseen acceleration of kGapAccelSigmaMps2.
+constexpr double kMaxAccelGapS = 0.1;
+constexpr double kGapAccelSigmaMps2 = 0.5;
 }
 
 SpeedNoise speed_noise(const EstimatorParams& e) {
@@ -50,7 +58,10 @@ void SpeedEstimator::propagate(int64_t utime, double accel_x) {
     return;
   }
   const double v_prev = v_;
-  if (fused_) {
+  if (fused_ && dt > kMaxAccelGapS) {
+    a_ = accel_x - b_;
+    pvv_ += (kGapAccelSigmaMps2 * dt) * (kGapAccelSigmaMps2 * dt);
+  } else if (fused_) {
     a_ = accel_x - b_;
     v_ += a_ * dt;
     // P = F P F^T + Q with F = [[1, -dt], [0, 1]].
@@ -123,6 +134,16 @@ bool SpeedEstimator::add_gps(int64_t utime, double speed) {
     return true;
   }
   if (!fused_) return true;
+  if (utime > t_ + static_cast<int64_t>(kMaxAccelGapS * 1e6)) {
+    // The accelerometer is silent (kMaxAccelGapS): a speed-only update of the newest state.
+    const double innovation = speed - v_, s = pvv_ + r, k = pvv_ / s;
+    log_likelihood_ = -0.5 * (innovation * innovation / s + std::log(2.0 * M_PI * s));
+    v_ += k * innovation;
+    pvv_ *= 1.0 - k;
+    pvb_ *= 1.0 - k;
+    hist_[(head_ + hist_.size() - 1) % hist_.size()] = {t_, v_, pvv_, pvb_, pbb_};
+    return true;
+  }
   Entry then;
   if (!entry_at(utime, &then)) return false;
   // Kalman update at the sample's own instant.

@@ -281,3 +281,32 @@ TEST(SpeedEstimator, TheAccelerationIsKnownBeforeTheFirstSpeed) {
   }
   EXPECT_EQ(est.distance_m(), 0.0);
 }
+
+TEST(SpeedEstimator, AnAccelerometerGapLeavesTheOffsetAndTheSpeedAlone) {
+  // GIVEN: 10 m/s, an x accelerometer reading its 0.03 m/s^2 offset, a 5 Hz GPS 0.1 s late; the
+  // accelerometer silent from 8 to 13 s while the GPS goes on, and its first sample after the gap
+  // a 0.3 m/s^2 spike of noise
+  SpeedEstimator est(true, kNoise, 0.5, 1.0);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> gps_noise(0.0, kGpsSigma);
+  const int64_t t0 = 1'000'000;
+  double worst_speed_after = 0.0;
+  std::vector<std::pair<int64_t, double>> in_flight;
+  for (int k = 0; k <= 200 * 25; ++k) {
+    const double t = k * 0.005;
+    const int64_t u = t0 + k * 5000;
+    const bool silent = t > 8.0 && t < 13.0;
+    if (!silent) est.propagate(u, 0.03 + (t >= 13.0 && t < 13.005 ? 0.3 : 0.0));
+    if (k % 40 == 0) in_flight.push_back({u, 10.0 + gps_noise(rng)});
+    while (!in_flight.empty() && in_flight.front().first + 100000 <= u) {
+      est.add_gps(in_flight.front().first, in_flight.front().second);
+      in_flight.erase(in_flight.begin());
+    }
+    if (t > 14.0 && !silent) worst_speed_after = std::max(worst_speed_after, std::abs(est.speed_mps() - 10.0));
+  }
+  // THEN: the offset is still the accelerometer's and the speed right within a second of the
+  // gap's end (the GPS kept the speed during it; the gap is not one 5 s step of the spike)
+  EXPECT_NEAR(est.accel_bias_mps2(), 0.03, 0.02);
+  EXPECT_LT(worst_speed_after, 0.06);
+  EXPECT_NEAR(est.distance_m(), 250.0, 0.5);
+}
