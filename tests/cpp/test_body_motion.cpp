@@ -64,29 +64,39 @@ TEST(ComplementaryBodyMotion, EveryPitchTakesTheSteadyPitchOfBraking) {
   EXPECT_NEAR(m.pitch_rad, stat, 0.02 * std::abs(stat));
 }
 
-TEST(ComplementaryBodyMotion, TheSpeedAndProfilePitchFollowTheGyroUpAHillTheReferenceCannotSee) {
-  // GIVEN: 12 s of flat road (the gyro bias is learnt), then a 2 m x 100 m raised-cosine hill at
-  // 30 km/h: the body pitches with the grade (up to 63 mrad), the gyro sees it exactly, and the
-  // braking reference knows nothing of it. Pitch sign: nose down positive (road rising: negative).
+namespace {
+// Body motion at 30 km/h over 100 m of flat road (the gyro bias is learnt) and then a
+// raised-cosine hill of `height` over `length`, for `seconds`: the body pitches with the grade,
+// the gyro sees it exactly, and the braking reference knows nothing of it. on_step(m, theta)
+// with the true pitch (nose down positive: a rising road is negative).
+template <class OnStep>
+void drive_over_hill(double height, double length, double seconds, OnStep on_step) {
   const EstimatorParams p;
   const VehicleParams v;
   ComplementaryBodyMotion body(p, v, kDt);
-  const double speed = 30 / 3.6, start = 100.0, height = 2.0, length = 100.0;
+  const double speed = 30 / 3.6, start = 100.0;
   auto grade = [&](double x) {
     return (x > start && x < start + length) ? M_PI * height / length * std::sin(2 * M_PI * (x - start) / length) : 0.0;
   };
-  double worst = 0.0, worst_profile = 0.0, peak = 0.0, theta_prev = 0.0;
-  for (int k = 0; k < static_cast<int>(30.0 / kDt); ++k) {
-    const double x = k * kDt * speed;
-    const double theta = -std::atan(grade(x));
+  double theta_prev = 0.0;
+  for (int k = 0; k < static_cast<int>(seconds / kDt); ++k) {
+    const double theta = -std::atan(grade(k * kDt * speed));
     InertialInput in = level_body(speed);
     in.pitch_rate_radps = (theta - theta_prev) / kDt;
     theta_prev = theta;
-    const BodyMotion m = body.step(in);
+    on_step(body.step(in), theta);
+  }
+}
+}  // namespace
+
+TEST(ComplementaryBodyMotion, TheSpeedAndProfilePitchFollowTheGyroUpAHillTheReferenceCannotSee) {
+  // GIVEN: a 2 m x 100 m hill (grade up to 63 mrad)
+  double worst = 0.0, worst_profile = 0.0, peak = 0.0;
+  drive_over_hill(2.0, 100.0, 30.0, [&](const BodyMotion& m, double theta) {
     worst = std::max(worst, std::abs(m.speed_pitch_rad - theta));
     worst_profile = std::max(worst_profile, std::abs(m.pitch_rad - theta));
     peak = std::max(peak, std::abs(theta));
-  }
+  });
   // THEN: the speed's pitch (which projects gravity out of the x accelerometer: 1 mrad is
   // 0.01 m/s^2 of false acceleration) stays within 2 mrad of the true pitch over the hill, and
   // so does the profile's (its lever arm of 2 m: 4 mm).
@@ -96,26 +106,13 @@ TEST(ComplementaryBodyMotion, TheSpeedAndProfilePitchFollowTheGyroUpAHillTheRefe
 }
 
 TEST(ComplementaryBodyMotion, TheGradeModelsPitchFollowsALongHillThatTheSpeedsPitchTakesForLevel) {
-  // GIVEN: 12 s of flat road, then the bench's long hill at 30 km/h: 20 m over 1500 m (a raised
-  // cosine, grade up to 42 mrad, changing at most 1.5 mrad/s); the gyro sees it exactly
-  const EstimatorParams p;
-  const VehicleParams v;
-  ComplementaryBodyMotion body(p, v, kDt);
-  const double speed = 30 / 3.6, start = 100.0, height = 20.0, length = 1500.0;
-  auto grade = [&](double x) {
-    return (x > start && x < start + length) ? M_PI * height / length * std::sin(2 * M_PI * (x - start) / length) : 0.0;
-  };
-  double worst_grade_model = 0.0, worst_speed = 0.0, theta_prev = 0.0;
-  for (int k = 0; k < static_cast<int>(100.0 / kDt); ++k) {  // up the hill and over its top
-    const double x = k * kDt * speed;
-    const double theta = -std::atan(grade(x));
-    InertialInput in = level_body(speed);
-    in.pitch_rate_radps = (theta - theta_prev) / kDt;
-    theta_prev = theta;
-    const BodyMotion m = body.step(in);
+  // GIVEN: the bench's long hill, 20 m over 1500 m (grade up to 42 mrad, changing at most
+  // 1.5 mrad/s), up to and over its top
+  double worst_grade_model = 0.0, worst_speed = 0.0;
+  drive_over_hill(20.0, 1500.0, 100.0, [&](const BodyMotion& m, double theta) {
     worst_grade_model = std::max(worst_grade_model, std::abs(m.grade_speed_pitch_rad - theta));
     worst_speed = std::max(worst_speed, std::abs(m.speed_pitch_rad - theta));
-  }
+  });
   // THEN: the speed's pitch takes most of the grade for level (the flat-road filter's reference
   // wins over a grade this slow), the grade model's follows it to a few mrad (grade_model.hpp)
   EXPECT_GT(worst_speed, 0.03);
