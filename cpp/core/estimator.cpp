@@ -31,18 +31,26 @@ double max_footprint_ahead_m(const SystemConfig& c) {
     m = std::max(m, l.ahead_of_front_axle_m + l.mount_height_m * std::tan(std::abs(l.beam_angle_from_vertical_deg) * M_PI / 180.0));
   return m;
 }
+
+// How far back the speed filters' and the body states' histories reach: twice the reorder
+// window, at least 1 s (a late sample is weighed against the state at its own instant).
+double history_s(const EstimatorParams& e) { return std::max(1.0, 2.0 * e.reorder_window_s); }
+
+bool finite(const BodyMotion& m) {
+  return std::isfinite(m.heave_m) && std::isfinite(m.pitch_rad) && std::isfinite(m.low_freq_pitch_rad) &&
+         std::isfinite(m.speed_pitch_rad) && std::isfinite(m.grade_speed_pitch_rad);
+}
 }  // namespace
 
 Estimator::Estimator(const SystemConfig& c)
     : config_(c),
       paper_(c.estimator.mode == EstimatorMode::kPaper),
       period_us_(static_cast<int64_t>(std::llround(1e6 / c.sensors.rate_hz))),
-      speed_(!paper_, speed_noise(c.estimator), c.estimator.min_speed_mps,
-             std::max(1.0, 2.0 * c.estimator.reorder_window_s)),
-      grade_model_(speed_noise(c.estimator), c.estimator.min_speed_mps, std::max(1.0, 2.0 * c.estimator.reorder_window_s)),
+      speed_(!paper_, speed_noise(c.estimator), c.estimator.min_speed_mps, history_s(c.estimator)),
+      grade_model_(speed_noise(c.estimator), c.estimator.min_speed_mps, history_s(c.estimator)),
       paper_motion_(c.estimator),
       complementary_(c.estimator, c.vehicle, 1.0 / c.sensors.rate_hz),
-      history_(static_cast<size_t>(std::ceil(std::max(1.0, 2.0 * c.estimator.reorder_window_s) * c.sensors.rate_hz)) + 8),
+      history_(static_cast<size_t>(std::ceil(history_s(c.estimator) * c.sensors.rate_hz)) + 8),
       map_(c.estimator.preview_spacing_m, max_footprint_ahead_m(c) + kPreviewBehindAxleM + 5.0,
            static_cast<int>(c.lasers.size())),
       corners_(2 * period_us_),
@@ -75,7 +83,7 @@ bool Estimator::monotonic(int64_t utime, int64_t* last, int* backwards_run) {
 
 void Estimator::restart(int64_t utime) {
   speed_ = SpeedMixture(!paper_, speed_noise(config_.estimator), config_.estimator.min_speed_mps,
-                          std::max(1.0, 2.0 * config_.estimator.reorder_window_s));
+                        history_s(config_.estimator));
   paper_motion_ = PaperBodyMotion(config_.estimator);
   complementary_ = ComplementaryBodyMotion(config_.estimator, config_.vehicle, 1.0 / config_.sensors.rate_hz);
   history_.clear();
@@ -93,7 +101,7 @@ void Estimator::restart(int64_t utime) {
   clock_reset_utime_ = utime;
   speed_pitch_rad_ = grade_speed_pitch_rad_ = 0.0;
   grade_model_ = GradeModelSelector(speed_noise(config_.estimator), config_.estimator.min_speed_mps,
-                                    std::max(1.0, 2.0 * config_.estimator.reorder_window_s));
+                                    history_s(config_.estimator));
   road_front_known_ = road_rear_known_ = false;
   if (recorder_) recorder_->begin_segment();
   ++track_segment_;
@@ -155,9 +163,7 @@ void Estimator::retake_with_corners(const CornerAccelSample& corner) {
   in.accel_z_mps2 = fused_accel_z_mps2(in.accel_z_imu_mps2, corner);
   ComplementaryBodyMotion retaken = before_provisional_;
   const BodyMotion m = retaken.step(in);
-  if (!std::isfinite(m.heave_m) || !std::isfinite(m.pitch_rad) || !std::isfinite(m.low_freq_pitch_rad) ||
-      !std::isfinite(m.speed_pitch_rad) || !std::isfinite(m.grade_speed_pitch_rad))
-    return;  // keep the provisional step
+  if (!finite(m)) return;  // keep the provisional step
   complementary_ = retaken;
   speed_pitch_rad_ = m.speed_pitch_rad;
   grade_speed_pitch_rad_ = m.grade_speed_pitch_rad;
@@ -238,8 +244,7 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
     provisional_.in = in;
   }
   BodyMotion m = paper_ ? paper_motion_.step(in) : complementary_.step(in);
-  if (!std::isfinite(m.heave_m) || !std::isfinite(m.pitch_rad) || !std::isfinite(m.low_freq_pitch_rad) ||
-      !std::isfinite(m.speed_pitch_rad) || !std::isfinite(m.grade_speed_pitch_rad)) {
+  if (!finite(m)) {
     // Cannot happen with finite inputs; if it ever does, restart rather than publish NaN.
     paper_motion_ = PaperBodyMotion(config_.estimator);
     complementary_ = ComplementaryBodyMotion(config_.estimator, config_.vehicle, dt);

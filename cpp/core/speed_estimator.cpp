@@ -30,8 +30,8 @@ SpeedEstimator::SpeedEstimator(bool fused, const SpeedNoise& noise, double min_s
 
 double SpeedEstimator::speed_sigma_mps() const { return std::sqrt(std::max(0.0, pvv_)); }
 
-void SpeedEstimator::push() {
-  hist_[head_] = {t_, v_, pvv_, pvb_, pbb_};
+void SpeedEstimator::push(const Entry& e) {
+  hist_[head_] = e;
   head_ = (head_ + 1) % hist_.size();
   count_ = std::min(count_ + 1, hist_.size());
 }
@@ -51,9 +51,7 @@ void SpeedEstimator::propagate(int64_t utime, double accel_x) {
     if (fused_) {
       a_ = accel_x - noise_.accel_bias_mean_mps2;
       pre_gps_integral_mps_ += a_ * dt;
-      hist_[head_] = {t_, pre_gps_integral_mps_, 0.0, 0.0, 0.0};
-      head_ = (head_ + 1) % hist_.size();
-      count_ = std::min(count_ + 1, hist_.size());
+      push({t_, pre_gps_integral_mps_, 0.0, 0.0, 0.0});
     }
     return;
   }
@@ -141,7 +139,7 @@ bool SpeedEstimator::add_gps(int64_t utime, double speed) {
     v_ += k * innovation;
     pvv_ *= 1.0 - k;
     pvb_ *= 1.0 - k;
-    hist_[(head_ + hist_.size() - 1) % hist_.size()] = {t_, v_, pvv_, pvb_, pbb_};
+    newest_entry() = {t_, v_, pvv_, pvb_, pbb_};
     return true;
   }
   Entry then;

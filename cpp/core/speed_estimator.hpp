@@ -90,7 +90,9 @@ class SpeedEstimator {
  private:
   struct Entry { int64_t utime; double v, pvv, pvb, pbb; };
   bool entry_at(int64_t utime, Entry* out) const;
-  void push();
+  void push() { push({t_, v_, pvv_, pvb_, pbb_}); }
+  void push(const Entry& e);
+  Entry& newest_entry() { return hist_[(head_ + hist_.size() - 1) % hist_.size()]; }
   // f(entry) for each history entry at or after utime, newest first.
   template <class F>
   void for_entries_since(int64_t utime, F&& f) {
