@@ -214,8 +214,11 @@ def test_python_module_gives_the_same_numbers_as_the_replay(bin_dir, sim_log, tm
         np.testing.assert_array_equal([p.valid for p in ref], m["valid"])
 
 
-def test_live_on_lcm_gives_the_same_numbers_as_replay(bin_dir, tmp_path, bus_url):
-    bus_url += "&recv_buf_size=4194304"  # fewer drops on a busy machine
+def live_drive_and_its_replay(bin_dir, tmp_path, bus_url):
+    """A drive on the bus with the estimator live and lcm-logger recording, then the recorded
+    inputs replayed: (the estimator's exit code, the live points both runs saw the same inputs
+    for, the replay's points by (sensor, utime))."""
+    tmp_path.mkdir(parents=True, exist_ok=True)
     rec = tmp_path / "live.lcmlog"
     with LiveProcesses() as live:
         live.logger(bus_url, rec)
@@ -224,9 +227,8 @@ def test_live_on_lcm_gives_the_same_numbers_as_replay(bin_dir, tmp_path, bus_url
         subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--lcm-url", bus_url, "--road", "bump",
                         "--bump-at-m", "8", "--speed-kph", "30", "--duration-s", "2.5"], check=True)
         time.sleep(0.5)
-    assert est.returncode == 0  # clean exit on SIGINT
     events = list(lcm.EventLog(str(rec), "r"))
-    live = [decode_any(e.data) for e in events if e.channel == "ROAD_PROFILE"]
+    live_points = [decode_any(e.data) for e in events if e.channel == "ROAD_PROFILE"]
     # Replay the inputs exactly as they were received.
     inputs = tmp_path / "inputs.lcmlog"
     w = lcm.EventLog(str(inputs), "w", overwrite=True)
@@ -249,7 +251,19 @@ def test_live_on_lcm_gives_the_same_numbers_as_replay(bin_dir, tmp_path, bus_url
             utimes.setdefault(e.channel, []).append(decode_any(e.data).utime)
     first_missing = min((u[i - 1] + periods_us[ch] for ch, u in utimes.items() for i in range(1, len(u))
                          if u[i] - u[i - 1] > 1.5 * periods_us[ch]), default=None)
-    compared = [p for p in live if first_missing is None or p.utime < first_missing]
+    compared = [p for p in live_points if first_missing is None or p.utime < first_missing]
+    return est.returncode, compared, again
+
+
+def test_live_on_lcm_gives_the_same_numbers_as_replay(bin_dir, tmp_path, bus_url):
+    bus_url += "&recv_buf_size=4194304"  # fewer drops on a busy machine
+    # A drive where lcm-logger lost an input early leaves too little to compare: such a drive
+    # says nothing about the estimator, so it is driven again (at most three drives).
+    for attempt in range(3):
+        returncode, compared, again = live_drive_and_its_replay(bin_dir, tmp_path / f"drive{attempt}", bus_url)
+        assert returncode == 0  # clean exit on SIGINT
+        if len(compared) >= 0.9 * 2 * 500:
+            break
     assert len(compared) >= 0.9 * 2 * 500, f"only {len(compared)} points before the first lost input"
     for p in compared:
         assert again[(p.sensor_id, p.utime)] == (p.height_m, p.distance_m, p.valid)
