@@ -34,6 +34,10 @@ SCENARIOS = {
     "bump 30 km/h": (["--road", "bump", "--speed-kph", "30"], BUMP, dict(after_bump_rms_mm=0.8, bump_height_error_mm=0.5, position_drift_10m_cm=4)),
     "bump 60 km/h": (["--road", "bump", "--speed-kph", "60"], BUMP, dict(after_bump_rms_mm=0.5, bump_height_error_mm=0.5, position_drift_10m_cm=3)),
     "ISO C 500 m 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "500"], None, dict(rms_mm=0.6, preview_rms_mm=1.0)),
+    # Robustness: a poor road (ISO 8608 class D, four times class C's roughness), 300 m at 40 km/h.
+    # The body pitches by up to 20 mrad at its modes, about a flat-road speed reference that
+    # cannot know it. No target.
+    "ISO D 300 m 40 km/h": (["--road", "iso-D", "--speed-kph", "40", "--road-length-m", "300"], None, {}),
     "braking 3 m/s^2 from 40 km/h": (["--road", "bump", "--speed-kph", "40", "--brake-mps2", "3", "--brake-at-s", "1.5"], BUMP,
                                      dict(rms_mm=0.5, bump_height_error_mm=0.5, position_drift_10m_cm=8)),
     # Robustness: the plant's car is not the config's. No target; the row shows what the estimator
@@ -67,6 +71,12 @@ SCENARIOS = {
     # reads 0.17 m/s^2 more, 3.4 sigma of the estimator's narrow offset prior (speed_mixture.hpp).
     "bump 30 km/h, IMU pitched 1 deg": (["--road", "bump", "--speed-kph", "30"], BUMP, dict(position_drift_10m_cm=4),
                                         {}, {}, {"imu_pitch_misalignment_deg": 1.0}),
+    # The same IMU with its offset calibrated: estimator.accel_x_offset_mps2 is -g sin(1 deg), what
+    # roadprofile-calibrate writes for it (the sensor's own random offset is still unknown).
+    "bump 30 km/h, IMU pitched 1 deg, offset calibrated": (["--road", "bump", "--speed-kph", "30"], BUMP,
+                                                           dict(position_drift_10m_cm=4),
+                                                           {}, {"accel_x_offset_mps2": -0.17115},
+                                                           {"imu_pitch_misalignment_deg": 1.0}),
     # Robustness: the estimator starts while the car stands (5 s), as after switching on in a real
     # car, then the car accelerates at 2 m/s^2 to 30 km/h: the 30 km/h targets.
     "bump 30 km/h from standing": (["--road", "bump", "--speed-kph", "0", "--accel-mps2", "2", "--brake-at-s", "5",
