@@ -52,7 +52,7 @@ SCENARIOS = {
     # Robustness: a 2 m x 100 m hill (grade up to 6.3 %) from 100 m on. The whole car pitches with
     # the grade, which neither suspension model sees: gravity along the x accelerometer.
     "hill 2 m over 100 m, 30 km/h": (["--road", "hill+bump", "--speed-kph", "30"], BUMP, dict(position_drift_10m_cm=4)),
-    # Robustness, open (issue #4): a long hill, 20 m over 1500 m (grade up to 4.2 %), from 100 m
+    # Robustness, open work: a long hill, 20 m over 1500 m (grade up to 4.2 %), from 100 m
     # on. Its grade changes too slowly for the pitch filters to tell it from their flat-road
     # reference, so g times the grade goes into the speed filter's x accelerometer.
     "long hill 20 m over 1500 m, 30 km/h": (["--road", "hill+bump", "--hill-length-m", "1500", "--hill-height-m", "20",
