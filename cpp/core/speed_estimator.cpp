@@ -15,6 +15,12 @@ constexpr double kGateSigmas = 5.0;  // innovation gate of the GPS update
 // offset) and becomes uncertain by an unseen acceleration of kGapAccelSigmaMps2.
 constexpr double kMaxAccelGapS = 0.1;
 constexpr double kGapAccelSigmaMps2 = 0.5;
+
+// log N(innovation; 0, variance): what a GPS sample says of the model (grade_model.hpp weighs
+// two filters by it).
+double gaussian_log_likelihood(double innovation, double variance) {
+  return -0.5 * (innovation * innovation / variance + std::log(2.0 * M_PI * variance));
+}
 }
 
 SpeedNoise speed_noise(const EstimatorParams& e) {
@@ -135,7 +141,7 @@ bool SpeedEstimator::add_gps(int64_t utime, double speed) {
   if (utime > t_ + static_cast<int64_t>(kMaxAccelGapS * 1e6)) {
     // The accelerometer is silent (kMaxAccelGapS): a speed-only update of the newest state.
     const double innovation = speed - v_, s = pvv_ + r, k = pvv_ / s;
-    log_likelihood_ = -0.5 * (innovation * innovation / s + std::log(2.0 * M_PI * s));
+    log_likelihood_ = gaussian_log_likelihood(innovation, s);
     v_ += k * innovation;
     pvv_ *= 1.0 - k;
     pvb_ *= 1.0 - k;
@@ -148,7 +154,7 @@ bool SpeedEstimator::add_gps(int64_t utime, double speed) {
   const double innovation = speed - then.v;
   const double s = then.pvv + r;
   const double lag = std::max(0.0, (t_ - utime) * 1e-6);
-  log_likelihood_ = -0.5 * (innovation * innovation / s + std::log(2.0 * M_PI * s));
+  log_likelihood_ = gaussian_log_likelihood(innovation, s);
   if (!standing_) innovations_.add(utime, innovation / std::sqrt(s));
   if (innovation * innovation > kGateSigmas * kGateSigmas * s) {
     // GPS and the integrated accelerometer disagree beyond belief (a wheel spin, a step in the
