@@ -50,6 +50,14 @@ sensors:
   speed_rate_hz: 5.0
   speed_latency_s: 0.1                    # GPS speed arrives this long after its sample instant
   laser_time_offset_s: 0.0                # laser clock minus IMU clock (calibration output)
+  # Datasheet figures of the sensors: the Kalman filter's noise model (mode kalman).
+  accel_noise_density_mps2_per_rthz: 0.00245  # every accelerometer: ADXL327, 250 ug/rtHz
+  accel_bias_sigma_mps2: 0.05             # zero-g offset at switch-on, 1 sigma (ADXL327: +-50 mg)
+  accel_bias_drift_mps2_per_rts: 0.0005   # offset random walk (bias instability)
+  gyro_noise_density_radps_per_rthz: 0.0002   # pitch gyro (YRS3 class)
+  gyro_bias_sigma_radps: 0.0017           # zero-rate offset at switch-on, 1 sigma (0.1 deg/s)
+  gyro_bias_drift_radps_per_rts: 0.00002  # its random walk
+  laser_noise_m: 0.0001                   # laser distance noise, 1 sigma per sample (HF-500C)
 
 estimator:
   mode: complementary                     # complementary (default) or paper
@@ -70,6 +78,9 @@ estimator:
   accel_bias_drift_mps2_per_rts: 0.001    # its random walk
   max_speed_sigma_mps: 0.06               # profile points valid once speed is known this well
   min_speed_mps: 0.5                      # below this the car counts as standing: no new road
+  model_accel_noise_mps2_per_rthz: 0.01   # kalman: accelerations the half-car model does not
+                                          # explain (parameter errors, nonlinearity)
+  max_heave_sigma_m: 0.002                # kalman: points valid once the heave is known this well
   sensor_timeout_s: 0.1                   # an input silent this long marks outputs invalid
   preview_spacing_m: 0.01
   preview_rate_hz: 50.0

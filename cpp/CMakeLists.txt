@@ -1,6 +1,7 @@
 # Pure estimator core: plain C++ on Eigen. No LCM, no I/O.
 add_library(rp_core STATIC
   core/params.cpp
+  core/model/half_car_model.cpp
   core/signal_filters.cpp
   core/beam_geometry.cpp
   core/innovation_monitor.cpp
@@ -15,6 +16,8 @@ add_library(rp_core STATIC
   core/body_history.cpp
   core/corner_resampler.cpp
   core/preview_map.cpp
+  core/filter/half_car_filter.cpp
+  core/kalman_estimator.cpp
   core/estimator.cpp
 )
 target_include_directories(rp_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -35,7 +38,7 @@ set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_SOURCE
 # Simulated plant dynamics (used only by the Python simulator, never by the estimator).
 add_library(rp_plant STATIC plant/half_car_dynamics.cpp plant/half_car_simulator.cpp)
 target_include_directories(rp_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(rp_plant PUBLIC Eigen3::Eigen)
+target_link_libraries(rp_plant PUBLIC rp_core Eigen3::Eigen)
 
 
 pybind11_add_module(_plant python/plant_bindings.cpp)

@@ -136,6 +136,13 @@ void read_sensors(MapReader r, SensorParams* s) {
   r.read("speed_rate_hz", &s->speed_rate_hz);
   r.read("speed_latency_s", &s->speed_latency_s);
   r.read("laser_time_offset_s", &s->laser_time_offset_s);
+  r.read("accel_noise_density_mps2_per_rthz", &s->accel_noise_density_mps2_per_rthz);
+  r.read("accel_bias_sigma_mps2", &s->accel_bias_sigma_mps2);
+  r.read("accel_bias_drift_mps2_per_rts", &s->accel_bias_drift_mps2_per_rts);
+  r.read("gyro_noise_density_radps_per_rthz", &s->gyro_noise_density_radps_per_rthz);
+  r.read("gyro_bias_sigma_radps", &s->gyro_bias_sigma_radps);
+  r.read("gyro_bias_drift_radps_per_rts", &s->gyro_bias_drift_radps_per_rts);
+  r.read("laser_noise_m", &s->laser_noise_m);
   r.finish();
 }
 
@@ -143,7 +150,7 @@ void read_estimator(MapReader r, EstimatorParams* e) {
   std::string mode;
   r.read("mode", &mode);
   if (!parse_estimator_mode(mode, &e->mode))
-    r.fail(r.path("mode"), "must be 'complementary' or 'paper', got '" + mode + "'");
+    r.fail(r.path("mode"), "must be 'kalman', 'complementary' or 'paper', got '" + mode + "'");
   r.read("reorder_window_s", &e->reorder_window_s);
   r.read("paper_integrator_cutoff_hz", &e->paper_integrator_cutoff_hz);
   r.read("heave_highpass_wavelength_m", &e->heave_highpass_wavelength_m);
@@ -159,6 +166,8 @@ void read_estimator(MapReader r, EstimatorParams* e) {
   r.read("accel_bias_drift_mps2_per_rts", &e->accel_bias_drift_mps2_per_rts);
   r.read("max_speed_sigma_mps", &e->max_speed_sigma_mps);
   r.read("min_speed_mps", &e->min_speed_mps);
+  r.read("model_accel_noise_mps2_per_rthz", &e->model_accel_noise_mps2_per_rthz);
+  r.read("max_heave_sigma_m", &e->max_heave_sigma_m);
   r.read("sensor_timeout_s", &e->sensor_timeout_s);
   r.read("preview_spacing_m", &e->preview_spacing_m);
   r.read("preview_rate_hz", &e->preview_rate_hz);
@@ -251,7 +260,14 @@ std::string to_yaml(const SystemConfig& c, const std::string& extra_comment) {
     << "  speed_channel: " << s.speed_channel << "\n"
     << "  speed_rate_hz: " << s.speed_rate_hz << "\n"
     << "  speed_latency_s: " << s.speed_latency_s << "\n"
-    << "  laser_time_offset_s: " << s.laser_time_offset_s << "\n";
+    << "  laser_time_offset_s: " << s.laser_time_offset_s << "\n"
+    << "  accel_noise_density_mps2_per_rthz: " << s.accel_noise_density_mps2_per_rthz << "\n"
+    << "  accel_bias_sigma_mps2: " << s.accel_bias_sigma_mps2 << "\n"
+    << "  accel_bias_drift_mps2_per_rts: " << s.accel_bias_drift_mps2_per_rts << "\n"
+    << "  gyro_noise_density_radps_per_rthz: " << s.gyro_noise_density_radps_per_rthz << "\n"
+    << "  gyro_bias_sigma_radps: " << s.gyro_bias_sigma_radps << "\n"
+    << "  gyro_bias_drift_radps_per_rts: " << s.gyro_bias_drift_radps_per_rts << "\n"
+    << "  laser_noise_m: " << s.laser_noise_m << "\n";
   const EstimatorParams& e = c.estimator;
   o << "estimator:\n"
     << "  mode: " << to_string(e.mode) << "\n"
@@ -270,6 +286,8 @@ std::string to_yaml(const SystemConfig& c, const std::string& extra_comment) {
     << "  accel_bias_drift_mps2_per_rts: " << e.accel_bias_drift_mps2_per_rts << "\n"
     << "  max_speed_sigma_mps: " << e.max_speed_sigma_mps << "\n"
     << "  min_speed_mps: " << e.min_speed_mps << "\n"
+    << "  model_accel_noise_mps2_per_rthz: " << e.model_accel_noise_mps2_per_rthz << "\n"
+    << "  max_heave_sigma_m: " << e.max_heave_sigma_m << "\n"
     << "  sensor_timeout_s: " << e.sensor_timeout_s << "\n"
     << "  preview_spacing_m: " << e.preview_spacing_m << "\n"
     << "  preview_rate_hz: " << e.preview_rate_hz << "\n"

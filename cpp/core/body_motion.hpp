@@ -1,6 +1,8 @@
 // Body heave and pitch estimators, one per mode. Each takes one inertial sample at a time.
 #pragma once
 
+#include "core/model/half_car_model.hpp"  // kGravityMps2
+
 #include "core/braking_gain.hpp"
 #include "core/params.hpp"
 #include "core/pitch_filters.hpp"
@@ -34,8 +36,6 @@ struct BodyMotion {
                                     // for the speed filter (see ComplementaryBodyMotion)
   double grade_speed_pitch_rad = 0.0;  // the same, following a slow grade (grade_model.hpp)
 };
-
-constexpr double kGravityMps2 = 9.80665;
 
 // The paper: z = Int(Int(f_z - g)), phi = Int(q), Int(s) = 1 / (s + beta), beta = 2 pi f (eq. 7).
 class PaperBodyMotion {

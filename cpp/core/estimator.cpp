@@ -58,6 +58,7 @@ Estimator::Estimator(const SystemConfig& c)
       last_laser_utime_(c.lasers.size(), INT64_MIN),
       laser_backwards_(c.lasers.size(), 0) {
   for (const LaserParams& l : c.lasers) mounts_.push_back(LaserMount::from_params(l, c.vehicle));
+  if (c.estimator.mode == EstimatorMode::kKalman) kalman_ = std::make_unique<KalmanEstimator>(c);
   // Corners: (l_r f_front + l_f f_rear) / wb is the CG's specific force (the pitch acceleration
   // cancels); with equal sensors its variance is (l_r^2 + l_f^2) / wb^2 / 2 of one sensor's.
   const double lf = c.vehicle.cg_to_front_axle_m, lr = c.vehicle.cg_to_rear_axle_m(), wb = c.vehicle.wheelbase_m;
@@ -109,6 +110,7 @@ void Estimator::restart(int64_t utime) {
 }
 
 InputResult Estimator::add_imu(const ImuSample& s) {
+  if (kalman_) return kalman_->add_imu(s);
   if (!within(s.accel_mps2, kMaxAccelMps2) || !within(s.gyro_radps, kMaxRateRadps) || !sane_utime(s.utime))
     return InputResult::kInvalid;
   if (!monotonic(s.utime, &last_imu_utime_, &imu_backwards_)) return InputResult::kRejected;
@@ -125,6 +127,7 @@ InputResult Estimator::add_imu(const ImuSample& s) {
 }
 
 InputResult Estimator::add_corner_accel(const CornerAccelSample& s) {
+  if (kalman_) return kalman_->add_corner_accel(s);
   if (!within(s.body_mps2, kMaxAccelMps2) || !within(s.wheel_mps2, kMaxWheelAccelMps2) || !sane_utime(s.utime))
     return InputResult::kInvalid;
   if (!monotonic(s.utime, &last_corner_utime_, &corner_backwards_)) return InputResult::kRejected;
@@ -272,6 +275,7 @@ void Estimator::process_inertial(const ImuSample& imu, const CornerAccelSample* 
 }
 
 InputResult Estimator::add_speed(const SpeedSample& s) {
+  if (kalman_) return kalman_->add_speed(s);
   if (!s.valid || !std::isfinite(s.speed_mps) || s.speed_mps < 0.0 || s.speed_mps > 120.0 || !sane_utime(s.utime))
     return InputResult::kInvalid;
   if (!monotonic(s.utime, &last_speed_utime_, &speed_backwards_)) return InputResult::kRejected;
@@ -290,6 +294,7 @@ InputResult Estimator::add_laser(const LaserSample& s, ProfilePoint* out) {
   *out = ProfilePoint{};
   out->utime = s.utime;
   out->laser_index = s.laser_index;
+  if (kalman_) return kalman_->add_laser(s);
   if (s.laser_index < 0 || s.laser_index >= static_cast<int>(mounts_.size())) return InputResult::kInvalid;
   const size_t li = static_cast<size_t>(s.laser_index);
   const LaserParams& lp = config_.lasers[li];
@@ -334,6 +339,10 @@ InputResult Estimator::add_laser(const LaserSample& s, ProfilePoint* out) {
 }
 
 const Preview& Estimator::preview() {
+  if (kalman_) {
+    kalman_->fill_preview(&preview_);
+    return preview_;
+  }
   const bool have = !history_.empty();
   const BodyState& b = have ? history_.newest() : BodyState{};
   preview_.utime = b.utime;
@@ -348,11 +357,24 @@ const Preview& Estimator::preview() {
   return preview_;
 }
 
+bool Estimator::accel_x_offset_mps2(double* out) const {
+  if (kalman_) {
+    if (!kalman_->speed_known()) return false;
+    *out = kalman_->accel_x_offset_mps2();
+    return true;
+  }
+  if (!speed_.initialised()) return false;
+  *out = speed_.accel_bias_mps2();
+  return true;
+}
+
 bool Estimator::body_state_at(int64_t utime, BodyState* out) const {
+  if (kalman_) return kalman_->body_state_at(utime, out);
   return history_.interpolate(utime, 2 * period_us_, out);
 }
 
 int32_t Estimator::fault_flags(int64_t now) const {
+  if (kalman_) return kalman_->fault_flags(now);
   const int64_t timeout = static_cast<int64_t>(config_.estimator.sensor_timeout_s * 1e6);
   int32_t f = 0;
   if (last_inertial_utime_ == INT64_MIN || now - last_inertial_utime_ > timeout) f |= faults::kNoImu;

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,7 @@
 #include "core/body_motion.hpp"
 #include "core/corner_resampler.hpp"
 #include "core/grade_model.hpp"
+#include "core/kalman_estimator.hpp"
 #include "core/params.hpp"
 #include "core/preview_map.hpp"
 #include "core/samples.hpp"
@@ -64,8 +66,12 @@ class Estimator {
   InputResult add_imu(const ImuSample& s);
   InputResult add_corner_accel(const CornerAccelSample& s);
   InputResult add_speed(const SpeedSample& s);
-  // Always fills *out (valid = false when the point cannot be estimated).
+  // Modes paper and complementary: always fills *out (valid = false when the point cannot be
+  // estimated). Mode kalman: the point comes later, from next_point (deferred_output()).
   InputResult add_laser(const LaserSample& s, ProfilePoint* out);
+  // Mode kalman: the road points that are ready, oldest first (every laser sample gives one).
+  bool next_point(ProfilePoint* out) { return kalman_ && kalman_->next_point(out); }
+  bool deferred_output() const { return kalman_ != nullptr; }
 
   // Offline (two passes over a log): the first records what the speed filter sees into
   // `recorder`; the second reports positions (profile points, preview) from the smoothed
@@ -83,12 +89,15 @@ class Estimator {
   const Preview& preview();
 
   int32_t fault_flags(int64_t now_utime) const;
-  int64_t newest_utime() const { return newest_utime_; }
+  int64_t newest_utime() const { return kalman_ ? kalman_->newest_utime() : newest_utime_; }
   const SystemConfig& config() const { return config_; }
   const std::vector<LaserMount>& mounts() const { return mounts_; }
   // Body state at utime (for tools and tests); false outside the history.
   bool body_state_at(int64_t utime, BodyState* out) const;
-  double gyro_bias_radps() const { return complementary_.gyro_bias_radps(); }
+  double gyro_bias_radps() const { return kalman_ ? kalman_->gyro_bias_radps() : complementary_.gyro_bias_radps(); }
+  // The x accelerometer's offset the speed filter has learnt; false while it knows nothing yet.
+  bool accel_x_offset_mps2(double* out) const;
+  const KalmanEstimator* kalman() const { return kalman_.get(); }
   // Internals for tools and tests (complementary mode).
   const ComplementaryBodyMotion& complementary_motion() const { return complementary_; }
   const SpeedMixture& speed_estimator() const { return speed_; }
@@ -103,6 +112,7 @@ class Estimator {
   bool monotonic(int64_t utime, int64_t* last, int* backwards_run);
 
   SystemConfig config_;
+  std::unique_ptr<KalmanEstimator> kalman_;
   bool paper_;
   int64_t period_us_;
   std::vector<LaserMount> mounts_;

@@ -10,6 +10,7 @@ std::string to_string(EstimatorMode mode) {
   switch (mode) {
     case EstimatorMode::kPaper: return "paper";
     case EstimatorMode::kComplementary: return "complementary";
+    case EstimatorMode::kKalman: return "kalman";
   }
   return "unknown";
 }
@@ -17,6 +18,7 @@ std::string to_string(EstimatorMode mode) {
 bool parse_estimator_mode(const std::string& name, EstimatorMode* mode) {
   if (name == "paper") { *mode = EstimatorMode::kPaper; return true; }
   if (name == "complementary") { *mode = EstimatorMode::kComplementary; return true; }
+  if (name == "kalman") { *mode = EstimatorMode::kKalman; return true; }
   return false;
 }
 
@@ -48,6 +50,15 @@ std::string validate(const SystemConfig& c) {
       {"vehicle.cg_height_m", v.cg_height_m},
       {"sensors.rate_hz", c.sensors.rate_hz},
       {"sensors.speed_rate_hz", c.sensors.speed_rate_hz},
+      {"sensors.accel_noise_density_mps2_per_rthz", c.sensors.accel_noise_density_mps2_per_rthz},
+      {"sensors.accel_bias_sigma_mps2", c.sensors.accel_bias_sigma_mps2},
+      {"sensors.accel_bias_drift_mps2_per_rts", c.sensors.accel_bias_drift_mps2_per_rts},
+      {"sensors.gyro_noise_density_radps_per_rthz", c.sensors.gyro_noise_density_radps_per_rthz},
+      {"sensors.gyro_bias_sigma_radps", c.sensors.gyro_bias_sigma_radps},
+      {"sensors.gyro_bias_drift_radps_per_rts", c.sensors.gyro_bias_drift_radps_per_rts},
+      {"sensors.laser_noise_m", c.sensors.laser_noise_m},
+      {"estimator.model_accel_noise_mps2_per_rthz", c.estimator.model_accel_noise_mps2_per_rthz},
+      {"estimator.max_heave_sigma_m", c.estimator.max_heave_sigma_m},
       {"estimator.reorder_window_s", c.estimator.reorder_window_s},
       {"estimator.paper_integrator_cutoff_hz", c.estimator.paper_integrator_cutoff_hz},
       {"estimator.heave_highpass_wavelength_m", c.estimator.heave_highpass_wavelength_m},

@@ -53,9 +53,17 @@ struct SensorParams {
   double speed_rate_hz = 5.0;
   double speed_latency_s = 0.1;
   double laser_time_offset_s = 0.0;
+  // What the sensors' datasheets say (the Kalman filter's noise model; no tuning constants).
+  double accel_noise_density_mps2_per_rthz = 0.00245;  // every accelerometer (one-sided density)
+  double accel_bias_sigma_mps2 = 0.05;                 // zero-g offset at switch-on (1 sigma)
+  double accel_bias_drift_mps2_per_rts = 0.0005;       // its random walk (bias instability)
+  double gyro_noise_density_radps_per_rthz = 0.0002;
+  double gyro_bias_sigma_radps = 0.0017;
+  double gyro_bias_drift_radps_per_rts = 0.00002;
+  double laser_noise_m = 0.0001;                       // 1 sigma per sample
 };
 
-enum class EstimatorMode { kPaper, kComplementary };
+enum class EstimatorMode { kPaper, kComplementary, kKalman };
 
 struct EstimatorParams {
   EstimatorMode mode = EstimatorMode::kComplementary;
@@ -77,6 +85,11 @@ struct EstimatorParams {
   // position along the path is not trustworthy.
   double max_speed_sigma_mps = 0.06;
   double min_speed_mps = 0.5;
+  // Kalman mode: accelerations the half-car model does not explain (parameter errors,
+  // nonlinearity), as a white-noise density on the body's and the wheels' accelerations.
+  double model_accel_noise_mps2_per_rthz = 0.01;
+  // Kalman mode: profile points are valid once the body's heave is known this well (1 sigma).
+  double max_heave_sigma_m = 0.002;
   double sensor_timeout_s = 0.1;
   double preview_spacing_m = 0.01;
   double preview_rate_hz = 50.0;

@@ -46,14 +46,29 @@ void PreviewMap::add(int laser, double x, double h) {
   last = {true, x, h};
 }
 
-bool PreviewMap::height_at(double x, double* height_m) const {
-  if (!(std::abs(x) < kMaxDistanceM)) return false;
-  const int64_t k = static_cast<int64_t>(std::floor(x / spacing_));
+bool PreviewMap::cell(int64_t k, double* h) const {
   const int64_t n = static_cast<int64_t>(cells_.size());
   const Cell& c = cells_[static_cast<size_t>(((k % n) + n) % n)];
   if (c.index != k || c.count == 0) return false;
-  *height_m = c.sum / c.count;
+  *h = c.sum / c.count;
   return true;
+}
+
+bool PreviewMap::height_at(double x, double* height_m) const {
+  if (!(std::abs(x) < kMaxDistanceM)) return false;
+  return cell(static_cast<int64_t>(std::floor(x / spacing_)), height_m);
+}
+
+bool PreviewMap::interpolated_at(double x, double* height_m) const {
+  if (!(std::abs(x) < kMaxDistanceM)) return false;
+  const double u = x / spacing_ - 0.5;  // in units of cells, 0 at the centre of cell 0
+  const int64_t k = static_cast<int64_t>(std::floor(u));
+  const double f = u - static_cast<double>(k);
+  double a, b;
+  const bool ha = cell(k, &a), hb = cell(k + 1, &b);
+  if (ha && hb) { *height_m = a + f * (b - a); return true; }
+  if (ha || hb) { *height_m = ha ? a : b; return true; }
+  return false;
 }
 
 }  // namespace roadprofile

@@ -21,12 +21,16 @@ class PreviewMap {
   void clear();
   // Height at distance x (nearest cell); false when no laser has measured that cell.
   bool height_at(double x_m, double* height_m) const;
+  // Height at x linearly interpolated between the cell centres around it (the nearest cell
+  // where only one of them is measured); false when neither is.
+  bool interpolated_at(double x_m, double* height_m) const;
   double spacing_m() const { return spacing_; }
 
  private:
   struct Cell { int64_t index = INT64_MIN; double sum = 0.0; int count = 0; };
   struct Last { bool have = false; double x = 0.0, h = 0.0; };
   void put(int64_t index, double h);
+  bool cell(int64_t index, double* h) const;
   double spacing_;
   std::vector<Cell> cells_;
   std::vector<Last> last_;

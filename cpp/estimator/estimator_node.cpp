@@ -76,13 +76,19 @@ void EstimatorNode::on_message(const std::string& channel, const void* data, int
       if (!decode_laser(data, size, r.laser_index, &s)) { ++c.rejected_count; return; }
       const InputResult res = est_.add_laser(s, &point_);
       count(r, res, s.utime);
-      if (res == InputResult::kAccepted || res == InputResult::kInvalid) {
+      if (!est_.deferred_output() && (res == InputResult::kAccepted || res == InputResult::kInvalid)) {
         encode_profile(point_, est_.config().lasers[static_cast<size_t>(r.laser_index)].sensor_id, &buf_);
         publish_(est_.config().estimator.profile_channel, buf_);
         ++profiles_published_;
       }
       break;
     }
+  }
+  // Mode kalman: the road points the message made ready (any channel's message may).
+  while (est_.next_point(&point_)) {
+    encode_profile(point_, est_.config().lasers[static_cast<size_t>(point_.laser_index)].sensor_id, &buf_);
+    publish_(est_.config().estimator.profile_channel, buf_);
+    ++profiles_published_;
   }
   // The preview runs on data time: every preview period of newest utime.
   const int64_t now = est_.newest_utime();
@@ -132,7 +138,8 @@ void EstimatorNode::publish_status(int64_t arrival_utime) {
   else if (f & ~faults::kStopped) state = estimator_status_t::STATE_DEGRADED;
   else if (f & faults::kStopped) state = estimator_status_t::STATE_STOPPED;
   LearntOffsets offsets;
-  if (est_.speed_estimator().initialised()) offsets.accel_x_offset_mps2 = est_.speed_estimator().accel_bias_mps2();
+  double ax = 0.0;
+  if (est_.accel_x_offset_mps2(&ax)) offsets.accel_x_offset_mps2 = ax;
   offsets.gyro_bias_radps = est_.gyro_bias_radps();
   encode_status(data_now, state, to_string(est_.config().estimator.mode), f, offsets, counts_, &buf_);
   publish_(est_.config().estimator.status_channel, buf_);

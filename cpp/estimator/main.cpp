@@ -37,7 +37,7 @@ through and the outputs added.
 
 options:
   --config FILE        YAML config (default: config/paper_halfcar.yaml of this checkout)
-  --mode MODE          override estimator.mode: complementary (default) or paper
+  --mode MODE          override estimator.mode: kalman, complementary or paper
   --lcm-url URL        LCM URL (default: estimator.lcm_url, udpm on loopback with ttl=0)
   --queue N            receive queue capacity per channel (default 2000 messages = 10 s at 200 Hz)
   --cpu N|any          live: run on CPU core N only (with LCM's receive thread), so that each
@@ -273,7 +273,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (!mode.empty() && !parse_estimator_mode(mode, &config.estimator.mode)) {
-    std::cerr << "roadprofile-estimator: --mode must be complementary or paper, got '" << mode << "'\n";
+    std::cerr << "roadprofile-estimator: --mode must be kalman, complementary or paper, got '" << mode << "'\n";
     return 2;
   }
   if (queue < 1) { std::cerr << "roadprofile-estimator: --queue must be positive\n"; return 2; }

@@ -1,22 +1,8 @@
-// Simulated plant: the 4-DOF pitch-plane half-car of the reference paper (Table 1), linear
-// suspension, tyres that lift off the road (no tension), integrated by exact discretisation.
-//
-// Coordinates (ISO 8855, deviations from static equilibrium): z body CG heave (up), theta body
-// pitch (positive nose-down), z_wf, z_wr unsprung-mass heave. State x = [z, theta, z_wf, z_wr,
-// dz, dtheta, dz_wf, dz_wr]. Body points above the axles (small angles):
-//   z_bf = z - l_f theta,   z_br = z + l_r theta.
-// Suspension forces on the body (up):  F_sf = -k_f (z_bf - z_wf) - c_f (dz_bf - dz_wf)  (same rear)
-// Tyre forces on the wheels (up, deviation from the static load W):
-//   in contact  F_t = k_t (z_r - z_w) + c_t (dz_r - dz_w)
-//   airborne    F_t = -W   (the total tyre force W + F_t is zero: a tyre cannot pull the road)
-// Equations of motion (the paper's eq. 3 with eq. 4 corrected: sin(dphi) there is dphi here,
-// and the sign of the pitch moment follows nose-down positive):
-//   M ddz        = F_sf + F_sr
-//   I_y ddtheta  = -l_f F_sf + l_r F_sr + M_x,      M_x = -M a_x h_cg (braking pitches nose-down)
-//   m_f ddz_wf   = -F_sf + F_tf,                     m_r ddz_wr = -F_sr + F_tr
-// The tyre is in contact while W + k_t (z_r - z_w) > 0 and W + F_t > 0 (checked each sub-step).
-// With the inputs u = [z_rf, dz_rf, z_rr, dz_rr, M_x, 1] linear over a sub-step, each of the four
-// contact modes is integrated exactly by the matrix exponential of the augmented system.
+// Simulated plant: the half-car of core/model/half_car_model.hpp (the estimator's own model), with
+// tyres that lift off the road (no tension), integrated by exact discretisation: with the inputs
+// u = [z_rf, dz_rf, z_rr, dz_rr, M_x, 1] linear over a sub-step, each of the four contact modes is
+// integrated exactly by the matrix exponential of the augmented system. The tyre is in contact
+// while W + k_t (z_r - z_w) > 0 and W + F_t > 0 (checked each sub-step).
 #pragma once
 
 #include <Eigen/Dense>

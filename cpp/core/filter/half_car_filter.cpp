@@ -1,0 +1,299 @@
+#include "core/filter/half_car_filter.hpp"
+
+#include <cmath>
+#include <unsupported/Eigen/MatrixFunctions>
+
+namespace roadprofile {
+
+namespace {
+constexpr double g = kGravityMps2;
+// A standing car's speed (the zero-velocity update): what a parked car's speed can be.
+constexpr double kStandingSigmaMps = 0.005;
+}  // namespace
+
+HalfCarFilter::HalfCarFilter(const SystemConfig& c) : c_(c), model_(c.vehicle) {
+  const VehicleParams& v = c.vehicle;
+  const SensorParams& sp = c.sensors;
+  const EstimatorParams& e = c.estimator;
+  for (int mode = 0; mode < 4; ++mode) {
+    const bool front = (mode & 1) == 0, rear = (mode & 2) == 0;
+    const HalfCarModel::StateMatrix a = model_.A(front, rear);
+    const HalfCarModel::InputMatrix b = model_.B(front, rear);
+    Mat& A = A_[mode];
+    InputMatrix& B = B_[mode];
+    A.setZero();
+    B.setZero();
+    A.block<8, 8>(0, 0) = a;
+    B.block<8, 4>(0, 0) = b.block<8, 4>(0, 0);
+    B.block<8, 1>(0, 5) = b.col(HalfCarModel::kConstant);
+    // The pitch moment of the longitudinal acceleration: M_x = -M h a_x, a_x = f_x - b_x + g theta.
+    const Eigen::Matrix<double, 8, 1> bm = b.col(HalfCarModel::kPitchMoment) * (-v.body_mass_kg * v.cg_height_m);
+    B.block<8, 1>(0, 4) += bm;
+    A.block<8, 1>(0, kBx) -= bm;
+    A.block<8, 1>(0, kTheta) += bm * g;
+    B(kV, 4) = 1.0;
+    A(kV, kBx) = -1.0;
+    A(kV, kTheta) = g;
+    A(kS, kV) = 1.0;
+  }
+
+  // Continuous process noise: the x accelerometer's noise drives the speed and the pitch moment;
+  // the model's unexplained accelerations; the offsets' random walks.
+  const double na = sp.accel_noise_density_mps2_per_rthz;
+  const Eigen::Matrix<double, N, 1> gx = B_[0].col(4);
+  Qc_ = gx * gx.transpose() * na * na;
+  const double nm = e.model_accel_noise_mps2_per_rthz;
+  const double radius_of_gyration_m = std::sqrt(v.pitch_inertia_kgm2 / v.body_mass_kg);
+  Qc_(kDz, kDz) += nm * nm;
+  Qc_(kDtheta, kDtheta) += nm * nm / (radius_of_gyration_m * radius_of_gyration_m);
+  Qc_(kDzf, kDzf) += nm * nm;
+  Qc_(kDzr, kDzr) += nm * nm;
+  const double da = sp.accel_bias_drift_mps2_per_rts, dg = sp.gyro_bias_drift_radps_per_rts;
+  Qc_(kBx, kBx) = e.accel_bias_drift_mps2_per_rts * e.accel_bias_drift_mps2_per_rts;
+  Qc_(kBg, kBg) = dg * dg;
+  Qc_(kBz, kBz) = da * da;
+  for (int i : {kBcf, kBcr, kBwf, kBwr}) Qc_(i, i) = da * da / 2.0;  // pair means
+
+  // Measurement noise per sample: a one-sided density N sampled at fs has variance N^2 fs / 2.
+  const double fs = sp.rate_hz;
+  r_accel_ = na * na * fs / 2.0;
+  r_accel_pair_ = r_accel_ / 2.0;
+  r_gyro_ = sp.gyro_noise_density_radps_per_rthz * sp.gyro_noise_density_radps_per_rthz * fs / 2.0;
+  r_speed_ = e.gps_speed_sigma_mps * e.gps_speed_sigma_mps;
+
+  nominal_dt_s_ = 1.0 / fs;
+  for (int mode = 0; mode < 4; ++mode) {
+    discretise(nominal_dt_s_, mode, &nominal_[mode]);
+    discretise(nominal_dt_s_ / kSubsteps, mode, &nominal_sub_[mode]);
+  }
+  reset();
+}
+
+void HalfCarFilter::discretise(double dt, int mode, Discrete* d) const {
+  const Mat& A = A_[mode];
+  // Inputs linear over the step, u = u0 + w t: exp([A B 0; 0 0 I; 0 0 0] dt) holds phi, gamma0
+  // (multiplying u0) and gamma1 (multiplying w = (u1 - u0) / dt).
+  constexpr int M = N + 2 * kInputs;
+  Eigen::Matrix<double, M, M> aug = Eigen::Matrix<double, M, M>::Zero();
+  aug.block<N, N>(0, 0) = A * dt;
+  aug.block<N, kInputs>(0, N) = B_[mode] * dt;
+  aug.block<kInputs, kInputs>(N, N + kInputs) = Eigen::Matrix<double, kInputs, kInputs>::Identity() * dt;
+  const Eigen::Matrix<double, M, M> e = aug.exp();
+  d->phi = e.block<N, N>(0, 0);
+  d->gamma0 = e.block<N, kInputs>(0, N);
+  d->gamma1 = e.block<N, kInputs>(0, N + kInputs) / dt;
+  // Van Loan: exp([-A Qc; 0 A^T] dt) = [. phi^-1 Q; 0 phi^T].
+  Eigen::Matrix<double, 2 * N, 2 * N> vl = Eigen::Matrix<double, 2 * N, 2 * N>::Zero();
+  vl.block<N, N>(0, 0) = -A * dt;
+  vl.block<N, N>(0, N) = Qc_ * dt;
+  vl.block<N, N>(N, N) = A.transpose() * dt;
+  const Eigen::Matrix<double, 2 * N, 2 * N> ev = vl.exp();
+  const Mat phi_t = ev.block<N, N>(N, N);
+  d->q = phi_t.transpose() * ev.block<N, N>(0, N);
+  d->q = 0.5 * (d->q + d->q.transpose());
+}
+
+void HalfCarFilter::reset() {
+  const SensorParams& sp = c_.sensors;
+  const EstimatorParams& e = c_.estimator;
+  x_.setZero();
+  x_(kBx) = e.accel_x_offset_mps2;
+  P_.setZero();
+  restart_body(0.0);
+  // The speed is unknown until the first GPS sample; the distance counts from here.
+  P_(kV, kV) = 30.0 * 30.0;
+  // The x offset: the narrow prior widened by the chance of an IMU mounted off in pitch.
+  P_(kBx, kBx) = e.accel_bias_sigma_mps2 * e.accel_bias_sigma_mps2 +
+                 e.accel_bias_outlier_probability * e.accel_bias_outlier_sigma_mps2 * e.accel_bias_outlier_sigma_mps2;
+  P_(kBg, kBg) = sp.gyro_bias_sigma_radps * sp.gyro_bias_sigma_radps;
+  const double ba = sp.accel_bias_sigma_mps2 * sp.accel_bias_sigma_mps2;
+  P_(kBz, kBz) = ba;
+  for (int i : {kBcf, kBcr, kBwf, kBwr}) P_(i, i) = ba / 2.0;
+}
+
+void HalfCarFilter::restart_body(double unseen_s) {
+  // The body at static equilibrium on the road under its wheels, which is where the road's
+  // heights are counted from: a millimetre of heave, a milliradian of pitch, a little motion.
+  for (int i = 0; i < 8; ++i) {
+    x_(i) = 0.0;
+    for (int j = 0; j < N; ++j) P_(i, j) = P_(j, i) = 0.0;
+  }
+  P_(kZ, kZ) = P_(kZf, kZf) = P_(kZr, kZr) = 0.001 * 0.001;
+  P_(kTheta, kTheta) = 0.001 * 0.001;
+  P_(kDz, kDz) = P_(kDzf, kDzf) = P_(kDzr, kDzr) = 0.01 * 0.01;
+  P_(kDtheta, kDtheta) = 0.01 * 0.01;
+  // Unseen time: the speed may have changed by up to 3 m/s^2 over it.
+  P_(kV, kV) += std::pow(3.0 * unseen_s, 2);
+}
+
+Eigen::Matrix<double, HalfCarFilter::kInputs, 1> HalfCarFilter::input_vector(const Input& u) const {
+  Eigen::Matrix<double, kInputs, 1> v;
+  v << u.road_front_m, u.road_front_rate_mps, u.road_rear_m, u.road_rear_rate_mps, u.accel_x_mps2, 1.0;
+  return v;
+}
+
+int HalfCarFilter::contact_mode(const Vec& x, const Input& u) const {
+  // In contact while the tyre pushes on the road: static load plus the tyre's spring and damper.
+  const double kt = c_.vehicle.tyre_stiffness_npm, ct = c_.vehicle.tyre_damping_nspm;
+  const double df = u.road_front_m - x(kZf), ddf = u.road_front_rate_mps - x(kDzf);
+  const double dr = u.road_rear_m - x(kZr), ddr = u.road_rear_rate_mps - x(kDzr);
+  const double wf = model_.front_static_load_n(), wr = model_.rear_static_load_n();
+  const bool front = wf + kt * df > 0.0 && wf + kt * df + ct * ddf > 0.0;
+  const bool rear = wr + kt * dr > 0.0 && wr + kt * dr + ct * ddr > 0.0;
+  return (front ? 0 : 1) + (rear ? 0 : 2);
+}
+
+const HalfCarFilter::Discrete& HalfCarFilter::discrete(double dt, int mode, int substeps) {
+  if (substeps == 1 && std::abs(dt - nominal_dt_s_) < 1e-7) return nominal_[mode];
+  if (substeps == kSubsteps && std::abs(dt - nominal_dt_s_) < 1e-7) return nominal_sub_[mode];
+  Cache& c = other_[mode][substeps == 1 ? 0 : 1];
+  if (std::abs(dt - c.dt_s) > 1e-7) {
+    discretise(dt / substeps, mode, &c.d);
+    c.dt_s = dt;
+  }
+  return c.d;
+}
+
+void HalfCarFilter::predict(double dt, const Input& u0, const Input& u1) {
+  const Eigen::Matrix<double, kInputs, 1> v0 = input_vector(u0), v1 = input_vector(u1);
+  const Vec x0 = x_;
+  mode_ = contact_mode(x0, u0);
+  const Discrete* d = &discrete(dt, mode_, 1);
+  x_ = d->phi * x0 + d->gamma0 * v0 + d->gamma1 * (v1 - v0);
+  const InputMatrix* road_gamma = &d->gamma0;
+  if (contact_mode(x_, u1) == mode_) {
+    P_ = d->phi * P_ * d->phi.transpose() + d->q;
+  } else {
+    // A tyre leaves or meets the road within the step: sub-steps, each in its own mode (the
+    // plant's discretisation, coarser).
+    x_ = x0;
+    const Eigen::Matrix<double, kInputs, 1> w = (v1 - v0) / kSubsteps;
+    for (int k = 0; k < kSubsteps; ++k) {
+      const Eigen::Matrix<double, kInputs, 1> a = v0 + w * k;
+      Input uk = u0;
+      uk.road_front_m = a(0); uk.road_front_rate_mps = a(1); uk.road_rear_m = a(2); uk.road_rear_rate_mps = a(3);
+      mode_ = contact_mode(x_, uk);
+      const Discrete& ds = discrete(dt, mode_, kSubsteps);
+      x_ = ds.phi * x_ + ds.gamma0 * a + ds.gamma1 * w;
+      P_ = ds.phi * P_ * ds.phi.transpose() + ds.q;
+    }
+    mode_ = contact_mode(x_, u1);
+  }
+  // The road under the wheels is the lasers' measurement, with their noise: its error over the
+  // step moves the state by gamma's road columns.
+  if (u1.road_sigma_m > 0.0) {
+    const double sw = u1.road_sigma_m, sdw = u1.road_rate_sigma_mps;
+    for (int k = 0; k < 4; ++k) {
+      const double s = (k % 2 == 0) ? sw : sdw;
+      const Eigen::Matrix<double, N, 1> gk = road_gamma->col(k) * s;
+      P_.noalias() += gk * gk.transpose();
+    }
+  }
+}
+
+double HalfCarFilter::acceleration(int row, const Input& u) const {
+  return A_[mode_].row(row).dot(x_) + B_[mode_].row(row).dot(input_vector(u));
+}
+
+double HalfCarFilter::accel_x_mps2(const Input& u) const { return acceleration(kV, u); }
+
+bool HalfCarFilter::scalar_update(const Row& H, double innovation, double variance) {
+  const Eigen::Matrix<double, N, 1> PHt = P_ * H.transpose();
+  const double S = H.dot(PHt) + variance;
+  if (innov_index_ < 7) {
+    innov_[innov_index_] = innovation;
+    innov_sigma_[innov_index_] = std::sqrt(std::max(0.0, S));
+    ++innov_index_;
+  }
+  if (!(S > 0.0) || !std::isfinite(innovation)) return false;
+  if (innovation * innovation > gate_sigma_ * gate_sigma_ * S) return false;  // an outlier
+  const Eigen::Matrix<double, N, 1> K = PHt / S;
+  x_.noalias() += K * innovation;
+  P_.noalias() -= K * PHt.transpose();
+  return true;
+}
+
+HalfCarFilter::Used HalfCarFilter::update_inertial(const Input& u, const Inertial& m) {
+  Used used;
+  innov_index_ = 0;
+  innov_.fill(0.0);
+  innov_sigma_.fill(0.0);
+  auto take = [&used](bool ok) { ok ? ++used.used : ++used.rejected; };
+  // Gyro.
+  {
+    Row H = Row::Zero();
+    H(kDtheta) = 1.0;
+    H(kBg) = 1.0;
+    take(scalar_update(H, m.gyro_pitch_radps - x_(kDtheta) - x_(kBg), r_gyro_));
+  }
+  // The specific force along body z at the CG (without offset), and its Jacobian.
+  auto specific_force_z = [&](Row* H) {
+    const double th = x_(kTheta), ct = std::cos(th), st = std::sin(th);
+    const double ax = acceleration(kV, u), zdd = acceleration(kDz, u);
+    *H = st * A_[mode_].row(kV) + ct * A_[mode_].row(kDz);
+    (*H)(kTheta) += ax * ct - (g + zdd) * st;
+    return ax * st + (g + zdd) * ct;
+  };
+  {
+    Row H;
+    const double h = specific_force_z(&H) + x_(kBz);
+    H(kBz) += 1.0;
+    take(scalar_update(H, m.accel_z_mps2 - h, r_accel_));
+  }
+  if (m.have_corners) {
+    const double lf = c_.vehicle.cg_to_front_axle_m, lr = c_.vehicle.cg_to_rear_axle_m();
+    struct Corner { double reading; int bias; double lever; int accel_row; };
+    // Body sensors above the axles: f_z - l_f ddtheta (front), f_z + l_r ddtheta (rear).
+    const Corner body[2] = {{m.body_front_mps2, kBcf, -lf, kDtheta}, {m.body_rear_mps2, kBcr, lr, kDtheta}};
+    for (const Corner& k : body) {
+      Row H;
+      const double h = specific_force_z(&H) + k.lever * acceleration(k.accel_row, u) + x_(k.bias);
+      H += k.lever * A_[mode_].row(k.accel_row);
+      H(k.bias) += 1.0;
+      take(scalar_update(H, k.reading - h, r_accel_pair_));
+    }
+    // Wheel sensors: the unsprung masses' vertical specific force.
+    const Corner wheel[2] = {{m.wheel_front_mps2, kBwf, 1.0, kDzf}, {m.wheel_rear_mps2, kBwr, 1.0, kDzr}};
+    for (const Corner& k : wheel) {
+      Row H = A_[mode_].row(k.accel_row);
+      H(k.bias) += 1.0;
+      const double h = acceleration(k.accel_row, u) + g + x_(k.bias);
+      take(scalar_update(H, k.reading - h, r_accel_pair_));
+    }
+  }
+  return used;
+}
+
+bool HalfCarFilter::update_speed(double speed_mps, double dt, const Input& u) {
+  // v(t + dt) = v + a_x dt.
+  innov_index_ = 7;
+  Row H = Row::Zero();
+  H(kV) = 1.0;
+  H += dt * A_[mode_].row(kV);
+  const double predicted = x_(kV) + dt * acceleration(kV, u);
+  return scalar_update(H, speed_mps - predicted, r_speed_);
+}
+
+bool HalfCarFilter::update_road(const LaserMount& m, double d, double map_m, double map_slope, double variance) {
+  innov_index_ = 7;
+  const double th = x_(kTheta), c = std::cos(th), sn = std::sin(th), beam = m.beam_angle_rad - th;
+  // road_point_exact's geometry: the footprint's height and its place ahead of the front axle.
+  const RoadPoint p = road_point_exact(m, c_.vehicle.cg_height_m, c_.vehicle.cg_to_front_axle_m, d, x_(kZ), th);
+  const double dh_dtheta = -m.ahead_of_cg_m * c - m.above_cg_m * sn - d * std::sin(beam);
+  const double dx_dtheta = -m.ahead_of_cg_m * sn + m.above_cg_m * c - d * std::cos(beam);
+  (void)p.footprint_ahead_of_axle_m;
+  Row H = Row::Zero();  // of (laser's height - map's height at the footprint)
+  H(kZ) = 1.0;
+  H(kTheta) = dh_dtheta - map_slope * dx_dtheta;
+  H(kS) = -map_slope;
+  return scalar_update(H, map_m - p.height_m, variance);
+}
+
+void HalfCarFilter::update_standing() {
+  innov_index_ = 7;
+  Row H = Row::Zero();
+  H(kV) = 1.0;
+  scalar_update(H, -x_(kV), kStandingSigmaMps * kStandingSigmaMps);
+}
+
+}  // namespace roadprofile

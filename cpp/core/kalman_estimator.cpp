@@ -1,0 +1,463 @@
+#include "core/kalman_estimator.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/estimator.hpp"
+
+namespace roadprofile {
+
+namespace {
+using F = HalfCarFilter;
+constexpr int kBackwardsRunForRestart = 20;  // consecutive backwards samples = the clock was reset
+constexpr double kPreviewBehindAxleM = 3.5;
+constexpr double kMaxAccelMps2 = 200.0;        // 20 g on the body and the IMU
+constexpr double kMaxWheelAccelMps2 = 1000.0;  // 100 g on an unsprung mass over a kerb
+constexpr double kMaxRateRadps = 35.0;         // 2000 deg/s
+constexpr int64_t kMaxUtime = int64_t{1} << 62;
+// How long the filter's history reaches back, at least (a GPS sample 1 s late is still fused).
+constexpr double kMinHistoryS = 2.0;
+
+template <size_t N>
+bool within(const std::array<double, N>& a, double limit) {
+  for (double v : a)
+    if (!(std::abs(v) <= limit)) return false;
+  return true;
+}
+bool sane_utime(int64_t t) { return t > 0 && t < kMaxUtime; }
+
+double max_footprint_ahead_m(const SystemConfig& c) {
+  double m = 0.0;
+  for (const LaserParams& l : c.lasers)
+    m = std::max(m, l.ahead_of_front_axle_m + l.mount_height_m * std::tan(std::abs(l.beam_angle_from_vertical_deg) * M_PI / 180.0));
+  return m;
+}
+size_t samples_in(double seconds, double rate_hz) { return static_cast<size_t>(std::ceil(seconds * rate_hz)) + 16; }
+}  // namespace
+
+KalmanEstimator::KalmanEstimator(const SystemConfig& c)
+    : config_(c),
+      filter_(c),
+      period_us_(static_cast<int64_t>(std::llround(1e6 / c.sensors.rate_hz))),
+      window_us_(static_cast<int64_t>(c.estimator.reorder_window_s * 1e6)),
+      timeout_us_(static_cast<int64_t>(c.estimator.sensor_timeout_s * 1e6)),
+      imu_(samples_in(2.0 * c.estimator.reorder_window_s, c.sensors.rate_hz)),
+      corners_(samples_in(2.0 * c.estimator.reorder_window_s, c.sensors.rate_hz)),
+      speeds_(samples_in(2.0 * c.estimator.reorder_window_s + kMinHistoryS, c.sensors.speed_rate_hz)),
+      out_(samples_in(2.0 * c.estimator.reorder_window_s, c.sensors.rate_hz) * c.lasers.size()),
+      history_(samples_in(std::max(kMinHistoryS, 2.0 * c.estimator.reorder_window_s), c.sensors.rate_hz)),
+      map_(c.estimator.preview_spacing_m, max_footprint_ahead_m(c) + kPreviewBehindAxleM + 5.0,
+           static_cast<int>(c.lasers.size())),
+      last_laser_utime_(c.lasers.size(), INT64_MIN),
+      laser_backwards_(c.lasers.size(), 0) {
+  for (const LaserParams& l : c.lasers) {
+    mounts_.push_back(LaserMount::from_params(l, c.vehicle));
+    lasers_.emplace_back(samples_in(2.0 * c.estimator.reorder_window_s, c.sensors.rate_hz));
+  }
+  // A laser whose footprint is behind the front-most one's by more than a map cell sees road
+  // that one has mapped already.
+  const double front = max_footprint_ahead_m(c);
+  for (const LaserMount& m : mounts_) {
+    const double ahead = m.ahead_of_front_axle_m + m.mount_height_m * std::tan(m.beam_angle_rad);
+    remeasures_.push_back(ahead < front - 2.0 * c.estimator.preview_spacing_m ? 1 : 0);
+  }
+}
+
+bool KalmanEstimator::monotonic(int64_t utime, int64_t* last, int* backwards_run) {
+  if (utime > *last) { *last = utime; *backwards_run = 0; return true; }
+  if (utime < *last) ++*backwards_run;
+  if (*backwards_run >= kBackwardsRunForRestart) {
+    restart(utime);
+    *last = utime;
+    return true;
+  }
+  return false;
+}
+
+void KalmanEstimator::restart(int64_t utime) {
+  // The clock went back for good: start over on the new clock, keeping what the filter knows of
+  // the speed, the distance and the sensors (the car did not stop because its clock did).
+  while (!out_.empty() && out_.back().utime > utime) out_.pop_back();
+  imu_.clear();
+  corners_.clear();
+  speeds_.clear();
+  for (auto& l : lasers_) l.clear();
+  history_.clear();
+  map_.clear();
+  filter_.restart_body(0.0);
+  last_imu_utime_ = last_corner_utime_ = last_speed_utime_ = INT64_MIN;
+  std::fill(last_laser_utime_.begin(), last_laser_utime_.end(), INT64_MIN);
+  imu_backwards_ = corner_backwards_ = speed_backwards_ = 0;
+  std::fill(laser_backwards_.begin(), laser_backwards_.end(), 0);
+  last_step_utime_ = INT64_MIN;
+  newest_utime_ = utime;
+  clock_reset_utime_ = utime;
+  gap_utime_ = utime;
+}
+
+InputResult KalmanEstimator::add_imu(const ImuSample& s) {
+  if (!within(s.accel_mps2, kMaxAccelMps2) || !within(s.gyro_radps, kMaxRateRadps) || !sane_utime(s.utime))
+    return InputResult::kInvalid;
+  if (!monotonic(s.utime, &last_imu_utime_, &imu_backwards_)) return InputResult::kRejected;
+  if (last_step_utime_ != INT64_MIN && s.utime <= last_step_utime_) return InputResult::kLate;
+  newest_utime_ = std::max(newest_utime_, s.utime);
+  imu_.push_back(s);
+  advance();
+  return InputResult::kAccepted;
+}
+
+InputResult KalmanEstimator::add_corner_accel(const CornerAccelSample& s) {
+  if (!within(s.body_mps2, kMaxAccelMps2) || !within(s.wheel_mps2, kMaxWheelAccelMps2) || !sane_utime(s.utime))
+    return InputResult::kInvalid;
+  if (!monotonic(s.utime, &last_corner_utime_, &corner_backwards_)) return InputResult::kRejected;
+  newest_utime_ = std::max(newest_utime_, s.utime);
+  corners_.push_back(s);
+  advance();
+  return InputResult::kAccepted;
+}
+
+InputResult KalmanEstimator::add_speed(const SpeedSample& s) {
+  if (!s.valid || !std::isfinite(s.speed_mps) || s.speed_mps < 0.0 || s.speed_mps > 120.0 || !sane_utime(s.utime))
+    return InputResult::kInvalid;
+  if (!monotonic(s.utime, &last_speed_utime_, &speed_backwards_)) return InputResult::kRejected;
+  if (!history_.empty() && s.utime < history_.front().utime) return InputResult::kLate;
+  speeds_.push_back(s);
+  advance();
+  return InputResult::kAccepted;
+}
+
+InputResult KalmanEstimator::add_laser(const LaserSample& s) {
+  if (s.laser_index < 0 || s.laser_index >= static_cast<int>(mounts_.size()) || !sane_utime(s.utime))
+    return InputResult::kInvalid;
+  const size_t li = static_cast<size_t>(s.laser_index);
+  if (!monotonic(s.utime, &last_laser_utime_[li], &laser_backwards_[li])) return InputResult::kRejected;
+  newest_utime_ = std::max(newest_utime_, s.utime);
+  const LaserParams& lp = config_.lasers[li];
+  const bool in_range = s.valid && std::isfinite(s.distance_m) && s.distance_m >= lp.range_min_m && s.distance_m <= lp.range_max_m;
+  if (!history_.empty() && s.utime < history_.front().utime) {
+    emit(s, true);
+    return in_range ? InputResult::kLate : InputResult::kInvalid;
+  }
+  lasers_[li].push_back(s);
+  advance();
+  return in_range ? InputResult::kAccepted : InputResult::kInvalid;
+}
+
+bool KalmanEstimator::corners_at(int64_t t, CornerAccelSample* out) const {
+  // The corner readings at t: the sample of that instant, or the two around it interpolated.
+  for (size_t k = corners_.size(); k-- > 0;) {
+    const CornerAccelSample& b = corners_[k];
+    if (b.utime == t) { *out = b; return true; }
+    if (b.utime < t) {
+      if (k + 1 >= corners_.size()) return false;
+      const CornerAccelSample& a = corners_[k + 1];
+      if (a.utime - b.utime > 2 * period_us_) return false;
+      const double f = static_cast<double>(t - b.utime) / static_cast<double>(a.utime - b.utime);
+      out->utime = t;
+      for (int i = 0; i < 4; ++i) {
+        out->body_mps2[i] = b.body_mps2[i] + f * (a.body_mps2[i] - b.body_mps2[i]);
+        out->wheel_mps2[i] = b.wheel_mps2[i] + f * (a.wheel_mps2[i] - b.wheel_mps2[i]);
+      }
+      return true;
+    }
+  }
+  return false;
+}
+
+void KalmanEstimator::advance() {
+  // Step through the IMU samples whose corner readings have come (or will not come).
+  while (!imu_.empty()) {
+    const ImuSample imu = imu_.front();
+    CornerAccelSample c;
+    const bool have = corners_at(imu.utime, &c);
+    if (!have) {
+      const bool may_come = last_corner_utime_ != INT64_MIN ? last_corner_utime_ < imu.utime : true;
+      if (may_come && newest_utime_ - imu.utime < window_us_) break;  // wait for them
+    }
+    imu_.pop_front();
+    step(imu, have ? &c : nullptr);
+    while (!corners_.empty() && corners_.size() > 2 && corners_[1].utime <= imu.utime) corners_.pop_front();
+  }
+  // GPS samples the history covers, in their order.
+  while (!speeds_.empty() && !history_.empty() && speeds_.front().utime <= history_.back().utime) {
+    fuse_speed(speeds_.front());
+    speeds_.pop_front();
+  }
+  // Nothing waits longer than the reorder window: a GPS sample that the inertial data never
+  // reached is dropped.
+  while (!speeds_.empty() && newest_utime_ - speeds_.front().utime > window_us_ + 1'000'000) speeds_.pop_front();
+  emit_lasers();
+}
+
+double KalmanEstimator::road_at(double x, double* held) const {
+  double h;
+  if (map_.interpolated_at(x, &h)) { *held = h; return h; }
+  return *held;  // not measured (start-up, dropouts): the last road under that wheel
+}
+
+F::Input KalmanEstimator::input_at(double s, double v, double accel_x) {
+  const double wb = config_.vehicle.wheelbase_m, h = map_.spacing_m();
+  F::Input u;
+  double front_held = road_front_m_, rear_held = road_rear_m_;
+  u.road_front_m = road_at(s, &road_front_m_);
+  u.road_rear_m = road_at(s - wb, &road_rear_m_);
+  // The road's rate under each wheel: its slope there times the speed.
+  const double fp = road_at(s + h, &front_held), fm = road_at(s - h, &front_held);
+  const double rp = road_at(s - wb + h, &rear_held), rm = road_at(s - wb - h, &rear_held);
+  u.road_front_rate_mps = (fp - fm) / (2.0 * h) * v;
+  u.road_rear_rate_mps = (rp - rm) / (2.0 * h) * v;
+  // How well the map knows the road there: the lasers' noise, and the error of joining laser
+  // samples a step of travel apart by straight lines, curvature * spacing^2 / 8 (slope: / 2).
+  const double spacing = std::max(h, std::abs(v) / config_.sensors.rate_hz);
+  const double curvature = std::max(std::abs(fp - 2.0 * u.road_front_m + fm), std::abs(rp - 2.0 * u.road_rear_m + rm)) / (h * h);
+  const double join_m = curvature * spacing * spacing / 8.0, join_slope = curvature * spacing / 2.0;
+  const double sl = config_.sensors.laser_noise_m;
+  u.road_sigma_m = std::sqrt(sl * sl + join_m * join_m);
+  u.road_rate_sigma_mps = std::sqrt(2.0 * sl * sl / (4.0 * h * h) + join_slope * join_slope) * std::abs(v);
+  u.accel_x_mps2 = accel_x;
+  return u;
+}
+
+void KalmanEstimator::step(const ImuSample& imu, const CornerAccelSample* corner) {
+  double dt = 1.0 / config_.sensors.rate_hz;
+  const bool first = last_step_utime_ == INT64_MIN;
+  if (!first) {
+    const int64_t d = imu.utime - last_step_utime_;
+    if (d > timeout_us_) {
+      // An inertial gap: the body moved unseen. Its states start over; the distance goes on
+      // from where it was, the speed less certain; the road measured before is on the old
+      // heave's reference.
+      filter_.restart_body(std::min(d * 1e-6, 10.0));
+      map_.clear();
+      road_front_m_ = road_rear_m_ = 0.0;
+      history_.clear();
+      gap_utime_ = imu.utime;
+    } else {
+      dt = d * 1e-6;
+    }
+  }
+  last_step_utime_ = imu.utime;
+  const F::Vec& x = filter_.x();
+  // The front axle at this instant, predicted; the inputs at the previous instant were this
+  // function's result then.
+  const F::Input u = input_at(x(F::kS) + (first ? 0.0 : x(F::kV) * dt), x(F::kV), imu.accel_mps2[0]);
+  const F::Input u0 = first ? u : last_input_;
+  F::Inertial m;
+  m.gyro_pitch_radps = imu.gyro_radps[1];
+  m.accel_z_mps2 = imu.accel_mps2[2];
+  if (corner) {
+    m.have_corners = true;
+    m.body_front_mps2 = 0.5 * (corner->body_mps2[0] + corner->body_mps2[1]);
+    m.body_rear_mps2 = 0.5 * (corner->body_mps2[2] + corner->body_mps2[3]);
+    m.wheel_front_mps2 = 0.5 * (corner->wheel_mps2[0] + corner->wheel_mps2[1]);
+    m.wheel_rear_mps2 = 0.5 * (corner->wheel_mps2[2] + corner->wheel_mps2[3]);
+    last_corner_used_utime_ = imu.utime;
+  }
+  const F::Vec x_before = filter_.x();
+  const F::Mat P_before = filter_.P();
+  // The first step is the filter's starting instant: nothing to predict over.
+  if (!first) filter_.predict(dt, u0, u);
+  filter_.update_inertial(u, m);
+  if (!filter_.x().allFinite() || !filter_.P().allFinite()) {
+    // Cannot happen with finite inputs; if it ever does, start the body over rather than
+    // publish NaN.
+    filter_.set(x_before, P_before);
+    filter_.restart_body(0.0);
+    map_.clear();
+    gap_utime_ = imu.utime;
+  }
+  Step& st = history_.push_back();
+  st.utime = imu.utime;
+  st.dt_s = dt;
+  st.u0 = u0;
+  st.u = u;
+  st.m = m;
+  last_input_ = u;
+  st.have_speed = false;
+  st.num_roads = 0;
+  st.x = filter_.x();
+  st.P = filter_.P();
+}
+
+bool KalmanEstimator::fuse_speed(const SpeedSample& s) {
+  // The step of the sample's instant: the newest one at or before it.
+  size_t j = history_.size();
+  while (j-- > 0 && history_[j].utime > s.utime) {}
+  if (j >= history_.size()) return false;  // older than the history
+  Step& at = history_[j];
+  filter_.set(at.x, at.P);
+  at.have_speed = true;
+  at.speed_mps = s.speed_mps;
+  at.speed_dt_s = (s.utime - at.utime) * 1e-6;
+  filter_.update_speed(at.speed_mps, at.speed_dt_s, at.u);
+  at.x = filter_.x();
+  at.P = filter_.P();
+  // Forward again through the stored inputs.
+  for (size_t k = j + 1; k < history_.size(); ++k) {
+    Step& st = history_[k];
+    filter_.predict(st.dt_s, st.u0, st.u);
+    filter_.update_inertial(st.u, st.m);
+    if (st.have_speed) filter_.update_speed(st.speed_mps, st.speed_dt_s, st.u);
+    for (int r = 0; r < st.num_roads; ++r) {
+      const Step::Road& rd = st.roads[static_cast<size_t>(r)];
+      filter_.update_road(mounts_[static_cast<size_t>(rd.laser)], rd.distance_m, rd.map_m, rd.slope, rd.variance);
+    }
+    st.x = filter_.x();
+    st.P = filter_.P();
+  }
+  have_speed_ = true;
+  last_gps_utime_ = std::max(last_gps_utime_, s.utime);
+  return true;
+}
+
+bool KalmanEstimator::state_at(int64_t t, F::Vec* x, double* heave_var, double* speed_var) const {
+  for (size_t k = history_.size(); k-- > 0;) {
+    const Step& b = history_[k];
+    if (b.utime == t || (b.utime < t && k + 1 < history_.size())) {
+      if (b.utime == t) {
+        *x = b.x;
+      } else {
+        const Step& a = history_[k + 1];
+        const double f = static_cast<double>(t - b.utime) / static_cast<double>(a.utime - b.utime);
+        *x = b.x + f * (a.x - b.x);
+      }
+      *heave_var = b.P(F::kZ, F::kZ);
+      *speed_var = b.P(F::kV, F::kV);
+      return true;
+    }
+    if (b.utime < t) return false;
+  }
+  return false;
+}
+
+bool KalmanEstimator::valid_state(double heave_var, double speed_var, double speed_mps) const {
+  const EstimatorParams& e = config_.estimator;
+  return have_speed_ && speed_var < e.max_speed_sigma_mps * e.max_speed_sigma_mps &&
+         heave_var < e.max_heave_sigma_m * e.max_heave_sigma_m && speed_mps >= e.min_speed_mps;
+}
+
+void KalmanEstimator::emit(const LaserSample& s, bool inertial_missing) {
+  ProfilePoint& p = out_.push_back();
+  p = ProfilePoint{};
+  p.utime = s.utime;
+  p.laser_index = s.laser_index;
+  const size_t li = static_cast<size_t>(s.laser_index);
+  const LaserParams& lp = config_.lasers[li];
+  const LaserMount& m = mounts_[li];
+  const bool in_range = s.valid && std::isfinite(s.distance_m) && s.distance_m >= lp.range_min_m && s.distance_m <= lp.range_max_m;
+  if (!in_range) { map_.break_line(s.laser_index); return; }
+  p.raw_height_m = raw_height_m(m, s.distance_m);
+  if (remeasures_[li] && !inertial_missing && !history_.empty() && history_.back().utime == s.utime) fuse_road(s);
+  const int64_t t = s.utime + static_cast<int64_t>(std::llround(config_.sensors.laser_time_offset_s * 1e6));
+  F::Vec x;
+  double heave_var = 0.0, speed_var = 0.0;
+  if (inertial_missing || !state_at(t, &x, &heave_var, &speed_var)) { map_.break_line(s.laser_index); return; }
+  const RoadPoint r = road_point_exact(m, config_.vehicle.cg_height_m, config_.vehicle.cg_to_front_axle_m,
+                                       s.distance_m, x(F::kZ), x(F::kTheta));
+  p.body_heave_m = x(F::kZ);
+  p.body_pitch_rad = x(F::kTheta);
+  p.height_m = r.height_m;
+  p.distance_m = x(F::kS) + r.footprint_ahead_of_axle_m;
+  p.valid = valid_state(heave_var, speed_var, x(F::kV)) && std::isfinite(p.height_m) && std::isfinite(p.distance_m);
+  if (p.valid) {
+    map_.add(s.laser_index, p.distance_m, p.height_m);
+    last_laser_ok_utime_ = s.utime;
+  } else {
+    map_.break_line(s.laser_index);
+  }
+}
+
+void KalmanEstimator::fuse_road(const LaserSample& s) {
+  // The laser's instant is the newest step's: the filter's state is the state of its instant.
+  Step& st = history_.back();
+  if (st.num_roads >= static_cast<int>(st.roads.size())) return;
+  const LaserMount& m = mounts_[static_cast<size_t>(s.laser_index)];
+  const F::Vec& x = filter_.x();
+  const RoadPoint r = road_point_exact(m, config_.vehicle.cg_height_m, config_.vehicle.cg_to_front_axle_m,
+                                       s.distance_m, x(F::kZ), x(F::kTheta));
+  const double at = x(F::kS) + r.footprint_ahead_of_axle_m, h = map_.spacing_m();
+  double hm, hp, h0;
+  if (!map_.interpolated_at(at, &h0) || !map_.interpolated_at(at - h, &hm) || !map_.interpolated_at(at + h, &hp)) return;
+  const double slope = (hp - hm) / (2.0 * h);
+  // Both lasers' noise, and the map's error between laser samples a step of travel apart.
+  const double spacing = std::max(h, std::abs(x(F::kV)) / config_.sensors.rate_hz);
+  const double join = std::abs(hp - 2.0 * h0 + hm) / (h * h) * spacing * spacing / 8.0;
+  const double sl = config_.sensors.laser_noise_m;
+  const double variance = 2.0 * sl * sl + join * join;
+  if (!filter_.update_road(m, s.distance_m, h0, slope, variance)) return;
+  st.roads[static_cast<size_t>(st.num_roads++)] = {s.laser_index, s.distance_m, h0, slope, variance};
+  st.x = filter_.x();
+  st.P = filter_.P();
+}
+
+void KalmanEstimator::emit_lasers() {
+  const int64_t covered = history_.empty() ? INT64_MIN : history_.back().utime;
+  for (auto& q : lasers_) {
+    while (!q.empty()) {
+      const LaserSample& s = q.front();
+      const int64_t t = s.utime + static_cast<int64_t>(std::llround(config_.sensors.laser_time_offset_s * 1e6));
+      // The first samples wait for the first GPS sample too (their position needs the speed).
+      const bool ready = covered != INT64_MIN && t <= covered && (have_speed_ || newest_utime_ - t > window_us_);
+      const bool waited_out = newest_utime_ - t > window_us_ + timeout_us_;
+      if (!ready && !waited_out) break;
+      emit(s, !ready);
+      q.pop_front();
+    }
+  }
+}
+
+bool KalmanEstimator::next_point(ProfilePoint* out) {
+  if (out_.empty()) return false;
+  *out = out_.front();
+  out_.pop_front();
+  return true;
+}
+
+void KalmanEstimator::fill_preview(Preview* pv) const {
+  const bool have = !history_.empty();
+  pv->utime = have ? history_.back().utime : 0;
+  if (!have) return;
+  const Step& b = history_.back();
+  // Output predictor: the newest state carried to the newest input's instant.
+  const double ahead_s = std::max(0.0, (newest_utime_ - b.utime) * 1e-6);
+  const double v = b.x(F::kV), s = b.x(F::kS) + v * ahead_s;
+  pv->utime = std::max(b.utime, newest_utime_);
+  pv->front_axle_distance_m = s;
+  pv->speed_mps = v;
+  const bool ok_state = valid_state(b.P(F::kZ, F::kZ), b.P(F::kV, F::kV), v);
+  for (size_t i = 0; i < pv->height_m.size(); ++i) {
+    double h = 0.0;
+    const bool ok = ok_state && map_.height_at(s + static_cast<double>(i) * pv->spacing_m, &h);
+    pv->height_m[i] = ok ? h : 0.0;
+    pv->valid[i] = ok ? 1 : 0;
+  }
+}
+
+bool KalmanEstimator::body_state_at(int64_t utime, BodyState* out) const {
+  F::Vec x;
+  double hv, sv;
+  if (!state_at(utime, &x, &hv, &sv)) return false;
+  out->utime = utime;
+  out->heave_m = x(F::kZ);
+  out->pitch_rad = x(F::kTheta);
+  out->distance_m = out->output_distance_m = x(F::kS);
+  out->speed_mps = x(F::kV);
+  out->stopped = x(F::kV) < config_.estimator.min_speed_mps;
+  out->valid = valid_state(hv, sv, x(F::kV));
+  return true;
+}
+
+int32_t KalmanEstimator::fault_flags(int64_t now) const {
+  int32_t f = 0;
+  if (last_step_utime_ == INT64_MIN || now - last_step_utime_ > timeout_us_ + window_us_) f |= faults::kNoImu;
+  const int64_t gps_timeout = static_cast<int64_t>((2.0 / config_.sensors.speed_rate_hz + config_.sensors.speed_latency_s) * 1e6) + timeout_us_;
+  if (last_gps_utime_ == INT64_MIN || now - last_gps_utime_ > gps_timeout + window_us_) f |= faults::kNoSpeed;
+  if (last_laser_ok_utime_ == INT64_MIN || now - last_laser_ok_utime_ > timeout_us_ + window_us_) f |= faults::kNoLaser;
+  if (last_corner_used_utime_ == INT64_MIN || now - last_corner_used_utime_ > timeout_us_ + window_us_) f |= faults::kNoCornerAccel;
+  if (filter_.P()(F::kZ, F::kZ) > config_.estimator.max_heave_sigma_m * config_.estimator.max_heave_sigma_m) f |= faults::kInertialGap;
+  if (clock_reset_utime_ != INT64_MIN && now - clock_reset_utime_ < 5'000'000) f |= faults::kClockReset;
+  if (have_speed_ && filter_.x()(F::kV) < config_.estimator.min_speed_mps) f |= faults::kStopped;
+  return f;
+}
+
+}  // namespace roadprofile

@@ -1,0 +1,111 @@
+// Mode kalman: one Kalman filter (filter/half_car_filter.hpp) fused on a delayed horizon.
+//
+// Every input goes into its channel's buffer; the filter steps at the IMU's instants, each step
+// once the corner accelerometers have covered its instant (or have been silent for the reorder
+// window, and the step goes without them). A laser sample becomes a road point as soon as the
+// filter has stepped past its instant, from the state interpolated to it; the road map it writes
+// drives the model when the wheels get there. A GPS sample is fused at its own instant however
+// late it comes within the history: the filter goes back to the step of its instant, fuses it and
+// steps forward again through the stored inputs. So nothing valid is lost to arrival order, and a
+// laser waits only for the inertial data of its own instant. The preview is the newest state
+// carried to the newest input's instant (the output predictor).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "core/beam_geometry.hpp"
+#include "core/body_history.hpp"
+#include "core/filter/half_car_filter.hpp"
+#include "core/fusion/ring_buffer.hpp"
+#include "core/params.hpp"
+#include "core/preview_map.hpp"
+#include "core/samples.hpp"
+
+namespace roadprofile {
+
+enum class InputResult;
+struct Preview;
+
+class KalmanEstimator {
+ public:
+  explicit KalmanEstimator(const SystemConfig& config);
+
+  InputResult add_imu(const ImuSample& s);
+  InputResult add_corner_accel(const CornerAccelSample& s);
+  InputResult add_speed(const SpeedSample& s);
+  InputResult add_laser(const LaserSample& s);
+  // The road points that are ready, oldest first.
+  bool next_point(ProfilePoint* out);
+  void fill_preview(Preview* p) const;
+
+  int32_t fault_flags(int64_t now_utime) const;
+  int64_t newest_utime() const { return newest_utime_; }
+  double gyro_bias_radps() const { return filter_.x()(HalfCarFilter::kBg); }
+  double accel_x_offset_mps2() const { return filter_.x()(HalfCarFilter::kBx); }
+  bool speed_known() const { return have_speed_; }
+  bool body_state_at(int64_t utime, BodyState* out) const;
+  const HalfCarFilter& filter() const { return filter_; }
+
+ private:
+  struct Step {
+    int64_t utime = 0;
+    double dt_s = 0.0;
+    HalfCarFilter::Input u0, u;  // the inputs at the previous step's instant and at this one
+    HalfCarFilter::Inertial m;
+    bool have_speed = false;
+    double speed_mps = 0.0, speed_dt_s = 0.0;
+    // Lasers fused at this step (update_road), for a replay.
+    struct Road { int laser; double distance_m, map_m, slope, variance; };
+    std::array<Road, 4> roads;
+    int num_roads = 0;
+    HalfCarFilter::Vec x;
+    HalfCarFilter::Mat P;
+  };
+  void advance();
+  void step(const ImuSample& imu, const CornerAccelSample* corner);
+  bool corners_at(int64_t utime, CornerAccelSample* out) const;
+  // Fuses a GPS sample at its instant; false when the history does not reach it.
+  bool fuse_speed(const SpeedSample& s);
+  void emit_lasers();
+  void fuse_road(const LaserSample& s);
+  void emit(const LaserSample& s, bool inertial_missing);
+  bool state_at(int64_t utime, HalfCarFilter::Vec* x, double* heave_var, double* speed_var) const;
+  double road_at(double x_m, double* held) const;
+  // The road under both wheels and the x accelerometer at an instant, the front axle at s_m.
+  HalfCarFilter::Input input_at(double s_m, double speed_mps, double accel_x_mps2);
+  void restart(int64_t utime);
+  bool monotonic(int64_t utime, int64_t* last, int* backwards_run);
+  bool valid_state(double heave_var, double speed_var, double speed_mps) const;
+
+  SystemConfig config_;
+  HalfCarFilter filter_;
+  std::vector<LaserMount> mounts_;
+  std::vector<uint8_t> remeasures_;  // per laser: its footprint is behind another laser's
+  int64_t period_us_, window_us_, timeout_us_;
+  RingBuffer<ImuSample> imu_;
+  RingBuffer<CornerAccelSample> corners_;
+  RingBuffer<SpeedSample> speeds_;
+  std::vector<RingBuffer<LaserSample>> lasers_;
+  RingBuffer<ProfilePoint> out_;
+  RingBuffer<Step> history_;
+  PreviewMap map_;
+  double road_front_m_ = 0.0, road_rear_m_ = 0.0;
+  HalfCarFilter::Input last_input_;
+
+  int64_t last_imu_utime_ = INT64_MIN, last_corner_utime_ = INT64_MIN, last_speed_utime_ = INT64_MIN;
+  std::vector<int64_t> last_laser_utime_;
+  int imu_backwards_ = 0, corner_backwards_ = 0, speed_backwards_ = 0;
+  std::vector<int> laser_backwards_;
+  int64_t last_step_utime_ = INT64_MIN;
+  int64_t last_corner_used_utime_ = INT64_MIN;
+  int64_t last_laser_ok_utime_ = INT64_MIN;
+  int64_t last_gps_utime_ = INT64_MIN;
+  int64_t newest_utime_ = INT64_MIN;
+  int64_t clock_reset_utime_ = INT64_MIN;
+  int64_t gap_utime_ = INT64_MIN;
+  bool have_speed_ = false;
+};
+
+}  // namespace roadprofile
