@@ -80,7 +80,6 @@ estimator:
   min_speed_mps: 0.5                      # below this the car counts as standing: no new road
   model_accel_noise_mps2_per_rthz: 0.01   # kalman: accelerations the half-car model does not
                                           # explain (parameter errors, nonlinearity)
-  max_heave_sigma_m: 0.002                # kalman: points valid once the heave is known this well
   sensor_timeout_s: 0.1                   # an input silent this long marks outputs invalid
   preview_spacing_m: 0.01
   preview_rate_hz: 50.0

@@ -167,7 +167,6 @@ void read_estimator(MapReader r, EstimatorParams* e) {
   r.read("max_speed_sigma_mps", &e->max_speed_sigma_mps);
   r.read("min_speed_mps", &e->min_speed_mps);
   r.read("model_accel_noise_mps2_per_rthz", &e->model_accel_noise_mps2_per_rthz);
-  r.read("max_heave_sigma_m", &e->max_heave_sigma_m);
   r.read("sensor_timeout_s", &e->sensor_timeout_s);
   r.read("preview_spacing_m", &e->preview_spacing_m);
   r.read("preview_rate_hz", &e->preview_rate_hz);
@@ -287,7 +286,6 @@ std::string to_yaml(const SystemConfig& c, const std::string& extra_comment) {
     << "  max_speed_sigma_mps: " << e.max_speed_sigma_mps << "\n"
     << "  min_speed_mps: " << e.min_speed_mps << "\n"
     << "  model_accel_noise_mps2_per_rthz: " << e.model_accel_noise_mps2_per_rthz << "\n"
-    << "  max_heave_sigma_m: " << e.max_heave_sigma_m << "\n"
     << "  sensor_timeout_s: " << e.sensor_timeout_s << "\n"
     << "  preview_spacing_m: " << e.preview_spacing_m << "\n"
     << "  preview_rate_hz: " << e.preview_rate_hz << "\n"

@@ -195,25 +195,37 @@ double KalmanEstimator::road_at(double x, double* held) const {
   return *held;  // not measured (start-up, dropouts): the last road under that wheel
 }
 
+bool KalmanEstimator::map_shape(double x, double speed, double* height, double* slope, double* join) const {
+  // Over one laser sample spacing (a step of travel) either side: the map is straight lines
+  // between laser samples, so its shape is only known at that scale. The join error of a
+  // chord of length L on a curvature k is k L^2 / 8.
+  const double l = std::max(2.0 * map_.spacing_m(), speed / config_.sensors.rate_hz);
+  double hm, hp;
+  if (!map_.interpolated_at(x, height) || !map_.interpolated_at(x - l, &hm) || !map_.interpolated_at(x + l, &hp))
+    return false;
+  *slope = (hp - hm) / (2.0 * l);
+  *join = std::abs(hp - 2.0 * *height + hm) / 8.0;
+  return true;
+}
+
 F::Input KalmanEstimator::input_at(double s, double v, double accel_x) {
-  const double wb = config_.vehicle.wheelbase_m, h = map_.spacing_m();
+  const double wb = config_.vehicle.wheelbase_m;
   F::Input u;
-  double front_held = road_front_m_, rear_held = road_rear_m_;
   u.road_front_m = road_at(s, &road_front_m_);
   u.road_rear_m = road_at(s - wb, &road_rear_m_);
-  // The road's rate under each wheel: its slope there times the speed.
-  const double fp = road_at(s + h, &front_held), fm = road_at(s - h, &front_held);
-  const double rp = road_at(s - wb + h, &rear_held), rm = road_at(s - wb - h, &rear_held);
-  u.road_front_rate_mps = (fp - fm) / (2.0 * h) * v;
-  u.road_rear_rate_mps = (rp - rm) / (2.0 * h) * v;
-  // How well the map knows the road there: the lasers' noise, and the error of joining laser
-  // samples a step of travel apart by straight lines, curvature * spacing^2 / 8 (slope: / 2).
-  const double spacing = std::max(h, std::abs(v) / config_.sensors.rate_hz);
-  const double curvature = std::max(std::abs(fp - 2.0 * u.road_front_m + fm), std::abs(rp - 2.0 * u.road_rear_m + rm)) / (h * h);
-  const double join_m = curvature * spacing * spacing / 8.0, join_slope = curvature * spacing / 2.0;
+  // The road's rate under each wheel: its slope there times the speed; how well the map knows
+  // the road there: the lasers' noise and its error between laser samples.
+  double hf, sf, jf, hr, sr, jr;
+  if (!map_shape(s, std::abs(v), &hf, &sf, &jf)) { sf = 0.0; jf = 0.0; }
+  if (!map_shape(s - wb, std::abs(v), &hr, &sr, &jr)) { sr = 0.0; jr = 0.0; }
+  u.road_front_rate_mps = sf * v;
+  u.road_rear_rate_mps = sr * v;
+  const double join = std::max(jf, jr), spacing = std::max(map_.spacing_m(), std::abs(v) / config_.sensors.rate_hz);
   const double sl = config_.sensors.laser_noise_m;
-  u.road_sigma_m = std::sqrt(sl * sl + join_m * join_m);
-  u.road_rate_sigma_mps = std::sqrt(2.0 * sl * sl / (4.0 * h * h) + join_slope * join_slope) * std::abs(v);
+  u.road_sigma_m = std::sqrt(sl * sl + join * join);
+  // The slope's error: the noise of two samples a spacing apart, and the join's (4 join / spacing).
+  const double slope_sigma = std::sqrt(2.0 * sl * sl + 16.0 * join * join) / spacing;
+  u.road_rate_sigma_mps = slope_sigma * std::abs(v);
   u.accel_x_mps2 = accel_x;
   return u;
 }
@@ -330,10 +342,12 @@ bool KalmanEstimator::state_at(int64_t t, F::Vec* x, double* heave_var, double* 
   return false;
 }
 
-bool KalmanEstimator::valid_state(double heave_var, double speed_var, double speed_mps) const {
+bool KalmanEstimator::valid_state(double speed_var, double speed_mps) const {
+  // The body's heave and pitch need no gate: their level is a random walk by nature (counted
+  // from where the estimator started), and what the profile needs of them the filter has from
+  // its first step. The position needs the speed.
   const EstimatorParams& e = config_.estimator;
-  return have_speed_ && speed_var < e.max_speed_sigma_mps * e.max_speed_sigma_mps &&
-         heave_var < e.max_heave_sigma_m * e.max_heave_sigma_m && speed_mps >= e.min_speed_mps;
+  return have_speed_ && speed_var < e.max_speed_sigma_mps * e.max_speed_sigma_mps && speed_mps >= e.min_speed_mps;
 }
 
 void KalmanEstimator::emit(const LaserSample& s, bool inertial_missing) {
@@ -358,7 +372,7 @@ void KalmanEstimator::emit(const LaserSample& s, bool inertial_missing) {
   p.body_pitch_rad = x(F::kTheta);
   p.height_m = r.height_m;
   p.distance_m = x(F::kS) + r.footprint_ahead_of_axle_m;
-  p.valid = valid_state(heave_var, speed_var, x(F::kV)) && std::isfinite(p.height_m) && std::isfinite(p.distance_m);
+  p.valid = valid_state(speed_var, x(F::kV)) && std::isfinite(p.height_m) && std::isfinite(p.distance_m);
   if (p.valid) {
     map_.add(s.laser_index, p.distance_m, p.height_m);
     last_laser_ok_utime_ = s.utime;
@@ -375,13 +389,10 @@ void KalmanEstimator::fuse_road(const LaserSample& s) {
   const F::Vec& x = filter_.x();
   const RoadPoint r = road_point_exact(m, config_.vehicle.cg_height_m, config_.vehicle.cg_to_front_axle_m,
                                        s.distance_m, x(F::kZ), x(F::kTheta));
-  const double at = x(F::kS) + r.footprint_ahead_of_axle_m, h = map_.spacing_m();
-  double hm, hp, h0;
-  if (!map_.interpolated_at(at, &h0) || !map_.interpolated_at(at - h, &hm) || !map_.interpolated_at(at + h, &hp)) return;
-  const double slope = (hp - hm) / (2.0 * h);
-  // Both lasers' noise, and the map's error between laser samples a step of travel apart.
-  const double spacing = std::max(h, std::abs(x(F::kV)) / config_.sensors.rate_hz);
-  const double join = std::abs(hp - 2.0 * h0 + hm) / (h * h) * spacing * spacing / 8.0;
+  const double at = x(F::kS) + r.footprint_ahead_of_axle_m;
+  double h0, slope, join;
+  if (!map_shape(at, std::abs(x(F::kV)), &h0, &slope, &join)) return;
+  // Both lasers' noise, and the map's error between laser samples.
   const double sl = config_.sensors.laser_noise_m;
   const double variance = 2.0 * sl * sl + join * join;
   if (!filter_.update_road(m, s.distance_m, h0, slope, variance)) return;
@@ -424,7 +435,7 @@ void KalmanEstimator::fill_preview(Preview* pv) const {
   pv->utime = std::max(b.utime, newest_utime_);
   pv->front_axle_distance_m = s;
   pv->speed_mps = v;
-  const bool ok_state = valid_state(b.P(F::kZ, F::kZ), b.P(F::kV, F::kV), v);
+  const bool ok_state = valid_state(b.P(F::kV, F::kV), v);
   for (size_t i = 0; i < pv->height_m.size(); ++i) {
     double h = 0.0;
     const bool ok = ok_state && map_.height_at(s + static_cast<double>(i) * pv->spacing_m, &h);
@@ -443,7 +454,7 @@ bool KalmanEstimator::body_state_at(int64_t utime, BodyState* out) const {
   out->distance_m = out->output_distance_m = x(F::kS);
   out->speed_mps = x(F::kV);
   out->stopped = x(F::kV) < config_.estimator.min_speed_mps;
-  out->valid = valid_state(hv, sv, x(F::kV));
+  out->valid = valid_state(sv, x(F::kV));
   return true;
 }
 
@@ -454,7 +465,7 @@ int32_t KalmanEstimator::fault_flags(int64_t now) const {
   if (last_gps_utime_ == INT64_MIN || now - last_gps_utime_ > gps_timeout + window_us_) f |= faults::kNoSpeed;
   if (last_laser_ok_utime_ == INT64_MIN || now - last_laser_ok_utime_ > timeout_us_ + window_us_) f |= faults::kNoLaser;
   if (last_corner_used_utime_ == INT64_MIN || now - last_corner_used_utime_ > timeout_us_ + window_us_) f |= faults::kNoCornerAccel;
-  if (filter_.P()(F::kZ, F::kZ) > config_.estimator.max_heave_sigma_m * config_.estimator.max_heave_sigma_m) f |= faults::kInertialGap;
+  if (gap_utime_ != INT64_MIN && now - gap_utime_ < 1'000'000) f |= faults::kInertialGap;  // status only
   if (clock_reset_utime_ != INT64_MIN && now - clock_reset_utime_ < 5'000'000) f |= faults::kClockReset;
   if (have_speed_ && filter_.x()(F::kV) < config_.estimator.min_speed_mps) f |= faults::kStopped;
   return f;

@@ -73,11 +73,13 @@ class KalmanEstimator {
   void emit(const LaserSample& s, bool inertial_missing);
   bool state_at(int64_t utime, HalfCarFilter::Vec* x, double* heave_var, double* speed_var) const;
   double road_at(double x_m, double* held) const;
+  // The map's height, slope and join error (between laser samples) at x_m.
+  bool map_shape(double x_m, double speed_mps, double* height_m, double* slope, double* join_m) const;
   // The road under both wheels and the x accelerometer at an instant, the front axle at s_m.
   HalfCarFilter::Input input_at(double s_m, double speed_mps, double accel_x_mps2);
   void restart(int64_t utime);
   bool monotonic(int64_t utime, int64_t* last, int* backwards_run);
-  bool valid_state(double heave_var, double speed_var, double speed_mps) const;
+  bool valid_state(double speed_var, double speed_mps) const;
 
   SystemConfig config_;
   HalfCarFilter filter_;

@@ -58,7 +58,6 @@ std::string validate(const SystemConfig& c) {
       {"sensors.gyro_bias_drift_radps_per_rts", c.sensors.gyro_bias_drift_radps_per_rts},
       {"sensors.laser_noise_m", c.sensors.laser_noise_m},
       {"estimator.model_accel_noise_mps2_per_rthz", c.estimator.model_accel_noise_mps2_per_rthz},
-      {"estimator.max_heave_sigma_m", c.estimator.max_heave_sigma_m},
       {"estimator.reorder_window_s", c.estimator.reorder_window_s},
       {"estimator.paper_integrator_cutoff_hz", c.estimator.paper_integrator_cutoff_hz},
       {"estimator.heave_highpass_wavelength_m", c.estimator.heave_highpass_wavelength_m},

@@ -88,8 +88,6 @@ struct EstimatorParams {
   // Kalman mode: accelerations the half-car model does not explain (parameter errors,
   // nonlinearity), as a white-noise density on the body's and the wheels' accelerations.
   double model_accel_noise_mps2_per_rthz = 0.01;
-  // Kalman mode: profile points are valid once the body's heave is known this well (1 sigma).
-  double max_heave_sigma_m = 0.002;
   double sensor_timeout_s = 0.1;
   double preview_spacing_m = 0.01;
   double preview_rate_hz = 50.0;

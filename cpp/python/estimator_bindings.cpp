@@ -36,7 +36,7 @@ void bind_estimator(py::module_& m) {
       .def(py::init([](const std::string& config_path, const std::string& mode) {
              SystemConfig c = load_config(config_path);
              if (!mode.empty() && !parse_estimator_mode(mode, &c.estimator.mode))
-               throw ConfigError("mode must be 'complementary' or 'paper', got '" + mode + "'");
+               throw ConfigError("mode must be 'kalman', 'complementary' or 'paper', got '" + mode + "'");
              return Estimator(c);
            }),
            py::arg("config_path"), py::arg("mode") = "")
@@ -71,6 +71,24 @@ void bind_estimator(py::module_& m) {
              d["valid"] = p.valid;
              return d;
            }, py::arg("utime"), py::arg("laser_index"), py::arg("distance_m"), py::arg("valid") = true)
+      .def("points", [](Estimator& e) {
+             // Mode kalman: the road points that are ready (add_laser's come later, from here).
+             py::list out;
+             ProfilePoint p;
+             while (e.next_point(&p)) {
+               py::dict d;
+               d["utime"] = p.utime;
+               d["laser_index"] = p.laser_index;
+               d["distance_m"] = p.distance_m;
+               d["height_m"] = p.height_m;
+               d["raw_height_m"] = p.raw_height_m;
+               d["body_heave_m"] = p.body_heave_m;
+               d["body_pitch_rad"] = p.body_pitch_rad;
+               d["valid"] = p.valid;
+               out.append(d);
+             }
+             return out;
+           })
       .def("preview", [](Estimator& e) {
              const Preview& p = e.preview();
              py::dict d;

@@ -19,6 +19,8 @@ from scipy import signal
 from roadprofile.logio import profile_arrays, read_log, truth_arrays
 
 HIGHPASS_WAVELENGTH_M = 20.0
+# Road profilers and ISO 8608 use wavelengths up to 300 ft (0.011 cycles/m): the long-wave band.
+LONG_WAVELENGTH_M = 91.44
 
 
 def highpass_distance(x_m: np.ndarray, e: np.ndarray, wavelength_m: float = HIGHPASS_WAVELENGTH_M,
@@ -55,6 +57,10 @@ class LaserScore:
     position_drift_10m_cm: float
     position_error_mean_cm: float
     position_drift_worst_at_m: float | None = None  # true footprint where the worst 10 m starts
+    rms_91m_mm: float | None = None  # the error high-passed at 91.44 m instead of 20 m
+    # The level after a bump: the error minus its median over the metre before the bump, RMS over
+    # the 5 m after it, not high-passed (a level that drifts after the bump scores here).
+    level_after_bump_mm: float | None = None
 
 
 def _rms(a):
@@ -108,9 +114,19 @@ def score_laser(prof: dict, truth: dict, sensor_id: str, bump: tuple[float, floa
             true_h = road[on].max() - np.median(road[base])
             bump_err = abs(est_h - true_h) * 1e3
     drift, drift_at = position_drift_10m(foot, pos_err)
+    grid91, hp91 = highpass_distance(foot, err, LONG_WAVELENGTH_M)
+    body91 = (grid91 > start) & (grid91 < grid91.max() - 1.0) if grid91.size else grid91
+    level = None
+    if bump is not None and foot.size:
+        b0, b1 = bump
+        before = (foot > b0 - 1.0) & (foot < b0)
+        after5 = (foot > b1) & (foot < b1 + 5.0)
+        if before.any() and after5.any():
+            level = _rms(err[after5] - np.median(err[before])) * 1e3
     return LaserScore(sensor_id, int(prof["utime"].size), float(np.mean(prof["valid"])) if prof["valid"].size else 0.0,
                       _rms(hp[body]) * 1e3, _rms(hp_raw[body]) * 1e3, after, after_raw, bump_err, drift,
-                      float(np.mean(pos_err)) * 100 if pos_err.size else float("nan"), drift_at)
+                      float(np.mean(pos_err)) * 100 if pos_err.size else float("nan"), drift_at,
+                      _rms(hp91[body91]) * 1e3, level)
 
 
 def score_preview(previews, truth_msgs, road=None) -> float | None:

@@ -285,7 +285,7 @@ bool HalfCarFilter::update_road(const LaserMount& m, double d, double map_m, dou
   Row H = Row::Zero();  // of (laser's height - map's height at the footprint)
   H(kZ) = 1.0;
   H(kTheta) = dh_dtheta - map_slope * dx_dtheta;
-  H(kS) = -map_slope;
+  (void)map_slope;  // the distance through the slope: not modelled (see docs/kalman.md)
   return scalar_update(H, map_m - p.height_m, variance);
 }
 

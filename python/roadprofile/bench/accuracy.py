@@ -30,16 +30,16 @@ BUMP = (BUMP_AT_M, BUMP_AT_M + 0.35)
 # name -> (sim arguments, scored bump or None, the issue's targets for the default mode[, the plant's
 # vehicle keys scaled by these factors, the estimator keeping the config's])
 SCENARIOS = {
-    "bump 10 km/h": (["--road", "bump", "--speed-kph", "10"], BUMP, dict(after_bump_rms_mm=2.0, bump_height_error_mm=1.5, position_drift_10m_cm=8)),
-    "bump 30 km/h": (["--road", "bump", "--speed-kph", "30"], BUMP, dict(after_bump_rms_mm=0.8, bump_height_error_mm=0.5, position_drift_10m_cm=4)),
-    "bump 60 km/h": (["--road", "bump", "--speed-kph", "60"], BUMP, dict(after_bump_rms_mm=0.5, bump_height_error_mm=0.5, position_drift_10m_cm=3)),
-    "ISO C 500 m 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "500"], None, dict(rms_mm=0.6, preview_rms_mm=1.0)),
+    "bump 10 km/h": (["--road", "bump", "--speed-kph", "10"], BUMP, dict(after_bump_rms_mm=2.0, bump_height_error_mm=1.5, position_drift_10m_cm=8, level_after_bump_mm=2.0)),
+    "bump 30 km/h": (["--road", "bump", "--speed-kph", "30"], BUMP, dict(after_bump_rms_mm=0.8, bump_height_error_mm=0.5, position_drift_10m_cm=4, level_after_bump_mm=0.8)),
+    "bump 60 km/h": (["--road", "bump", "--speed-kph", "60"], BUMP, dict(after_bump_rms_mm=0.5, bump_height_error_mm=0.5, position_drift_10m_cm=3, level_after_bump_mm=0.5)),
+    "ISO C 500 m 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "500"], None, dict(rms_mm=0.6, preview_rms_mm=1.0, rms_91m_mm=1.0)),
     # Robustness: a poor road (ISO 8608 class D, four times class C's roughness), 300 m at 40 km/h.
     # The body pitches by up to 20 mrad at its modes, about a flat-road speed reference that
     # cannot know it. No target.
     "ISO D 300 m 40 km/h": (["--road", "iso-D", "--speed-kph", "40", "--road-length-m", "300"], None, {}),
     "braking 3 m/s^2 from 40 km/h": (["--road", "bump", "--speed-kph", "40", "--brake-mps2", "3", "--brake-at-s", "1.5"], BUMP,
-                                     dict(rms_mm=0.5, bump_height_error_mm=0.5, position_drift_10m_cm=8)),
+                                     dict(rms_mm=0.5, bump_height_error_mm=0.5, position_drift_10m_cm=8, level_after_bump_mm=0.8)),
     # Robustness: the plant's car is not the config's. No target; the row shows what the estimator
     # loses when the braking load transfer is 10 % off (braking_gain.hpp learns it from the gyro).
     "braking, plant CG 10 % higher": (["--road", "bump", "--speed-kph", "40", "--brake-mps2", "3", "--brake-at-s", "1.5"],
@@ -82,14 +82,15 @@ SCENARIOS = {
     "bump 30 km/h from standing": (["--road", "bump", "--speed-kph", "0", "--accel-mps2", "2", "--brake-at-s", "5",
                                     "--to-kph", "30"], BUMP,
                                    dict(after_bump_rms_mm=0.8, bump_height_error_mm=0.5, position_drift_10m_cm=4)),
-    "ideal bump 30 km/h": (["--road", "bump", "--speed-kph", "30", "--ideal"], BUMP, dict(rms_mm=0.1, after_bump_rms_mm=0.1)),
-    "ideal ISO C 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal"], None, dict(rms_mm=0.1)),
+    "ideal bump 30 km/h": (["--road", "bump", "--speed-kph", "30", "--ideal"], BUMP, dict(rms_mm=0.1, after_bump_rms_mm=0.1, level_after_bump_mm=0.1)),
+    "ideal ISO C 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal"], None, dict(rms_mm=0.1, rms_91m_mm=0.1)),
 }
-MODES = ("paper", "complementary", "offline")
+MODES = ("paper", "complementary", "offline", "kalman")
 # How each mode is run: the estimator's flags.
 MODE_FLAGS = {"paper": ["--mode", "paper"], "complementary": ["--mode", "complementary"],
-              "offline": ["--mode", "complementary", "--offline"]}
-METRICS = ("rms_mm", "after_bump_rms_mm", "bump_height_error_mm", "position_drift_10m_cm")
+              "offline": ["--mode", "complementary", "--offline"], "kalman": ["--mode", "kalman"]}
+METRICS = ("rms_mm", "after_bump_rms_mm", "bump_height_error_mm", "position_drift_10m_cm", "rms_91m_mm",
+           "level_after_bump_mm")
 
 
 def edited_config(workdir: Path, config: str | None, name: str, new_values: dict) -> str:
@@ -168,7 +169,7 @@ def summarise(results: dict) -> dict:
     for name, runs in results.items():
         table[name] = {}
         for mode in ("raw",) + MODES:
-            src = "complementary" if mode == "raw" else mode
+            src = MODES[0] if mode == "raw" else mode
             row = {}
             for metric in METRICS + ("preview_rms_mm",):
                 per_seed = []
@@ -193,8 +194,9 @@ def summarise(results: dict) -> dict:
 
 
 def format_table(table: dict, seeds: int) -> str:
-    head = ("| scenario | mode | RMS mm | after-bump RMS mm | bump height err mm | position drift / 10 m cm | preview RMS mm |\n"
-            "|---|---|---|---|---|---|---|")
+    head = ("| scenario | mode | RMS mm | after-bump RMS mm | bump height err mm | position drift / 10 m cm "
+            "| RMS 91 m band mm | level after bump mm | preview RMS mm |\n"
+            "|---|---|---|---|---|---|---|---|---|")
     lines = [f"Median over {seeds} seed(s), worst laser per seed; (worst seed in brackets). "
              "Errors high-passed at 20 m wavelength.", "", head]
     for name, modes in table.items():
@@ -208,7 +210,7 @@ def format_table(table: dict, seeds: int) -> str:
                 med, worst = row[metric]
                 t = target.get(metric)
                 mark = ""
-                if mode == "complementary" and t is not None:
+                if mode in ("complementary", "kalman") and t is not None:
                     mark = " ✓" if (med <= t and worst <= 2 * t) else " ✗"
                 if mode == "offline" and metric in modes.get("complementary", {}):
                     # At least as accurate as the default mode (at the printed resolution)?
@@ -217,20 +219,27 @@ def format_table(table: dict, seeds: int) -> str:
                 cells.append(f"{med:.2f} ({worst:.2f}){mark}")
             lines.append(f"| {name} | {mode} | " + " | ".join(cells) + " |")
     lines.append("")
-    lines.append("✓/✗: the default mode (complementary) against the issue's target (median <= target, no seed worse than twice it); "
+    lines.append("✓/✗: modes complementary and kalman against the issues' targets (median <= target, no seed worse than twice it); "
                  "for offline: better (✓), the same (=) or worse (✗) than the default mode's median.")
     return "\n".join(lines)
 
 
 def main(argv=None):
+    global MODES
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seeds", type=int, default=10, help="seeds per scenario (default 10)")
     p.add_argument("--first-seed", type=int, default=1)
     p.add_argument("--scenario", action="append", help="run only these scenarios (name substring)")
     p.add_argument("--config", help="config for plant and estimator (default: the paper's)")
     p.add_argument("--json", help="write the raw and summarised numbers here")
+    p.add_argument("--modes", help="comma-separated modes to run (default: all of " + ",".join(MODES) + ")")
     a = p.parse_args(argv)
     names = [n for n in SCENARIOS if not a.scenario or any(s in n for s in a.scenario)]
+    if a.modes:
+        unknown = set(a.modes.split(",")) - set(MODE_FLAGS)
+        if unknown:
+            p.error(f"--modes: unknown mode(s) {', '.join(sorted(unknown))} (use {', '.join(MODE_FLAGS)})")
+        MODES = tuple(m for m in MODE_FLAGS if m in a.modes.split(","))
     results = {}
     t0 = time.monotonic()
     with tempfile.TemporaryDirectory() as tmp:

@@ -1,0 +1,216 @@
+// Mode kalman against exact drives of the plant's half-car (half_car_drive.hpp): what the filter
+// must get right for the physics, with numbers that follow from it.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "core/estimator.hpp"
+#include "core/filter/half_car_filter.hpp"
+#include "half_car_drive.hpp"
+
+namespace roadprofile {
+namespace {
+
+SystemConfig kalman_config() {
+  SystemConfig c;
+  LaserParams l2;
+  l2.sensor_id = l2.channel = "LASER_2";
+  l2.ahead_of_front_axle_m = 0.61;
+  l2.beam_angle_from_vertical_deg = 19.6;
+  c.lasers.push_back(l2);
+  c.estimator.mode = EstimatorMode::kKalman;
+  return c;
+}
+
+struct Point { ProfilePoint p; double road_m, footprint_m, heave_m, pitch_rad; };
+
+// Feeds a drive to the estimator, each channel's messages delayed by latency(channel) (a channel
+// keeps its own order; GPS also by its configured latency), in order of arrival. Returns every
+// road point with its truth.
+template <class Latency>
+std::vector<Point> run(Estimator* est, const std::vector<test::DriveSample>& d, double gps_latency_s, Latency latency) {
+  struct Event { int64_t arrival; int channel; size_t k; };
+  std::vector<Event> ev;
+  const int kChannels = 5;  // IMU, corners, GPS, laser 1, laser 2
+  std::vector<int64_t> last(kChannels, 0);
+  for (size_t k = 0; k < d.size(); ++k) {
+    for (int ch = 0; ch < kChannels; ++ch) {
+      if (ch == 2 && !d[k].gps) continue;
+      int64_t a = d[k].imu.utime + latency(ch) + (ch == 2 ? static_cast<int64_t>(gps_latency_s * 1e6) : 0);
+      a = std::max(a, last[static_cast<size_t>(ch)]);  // a channel keeps its order
+      last[static_cast<size_t>(ch)] = a;
+      ev.push_back({a, ch, k});
+    }
+  }
+  std::stable_sort(ev.begin(), ev.end(), [](const Event& a, const Event& b) { return a.arrival < b.arrival; });
+  std::vector<Point> out;
+  auto drain = [&] {
+    ProfilePoint p;
+    while (est->next_point(&p)) {
+      const auto it = std::lower_bound(d.begin(), d.end(), p.utime,
+                                       [](const test::DriveSample& s, int64_t t) { return s.imu.utime < t; });
+      if (it == d.end() || it->imu.utime != p.utime) continue;
+      const size_t li = static_cast<size_t>(p.laser_index);
+      out.push_back({p, it->laser_road_m[li], it->laser_footprint_m[li], it->heave_m, it->pitch_rad});
+    }
+  };
+  ProfilePoint unused;
+  for (const Event& e : ev) {
+    const test::DriveSample& s = d[e.k];
+    if (e.channel == 0) est->add_imu(s.imu);
+    else if (e.channel == 1) est->add_corner_accel(s.corner);
+    else if (e.channel == 2) est->add_speed(s.speed);
+    else est->add_laser(s.lasers[static_cast<size_t>(e.channel - 3)], &unused);
+    drain();
+  }
+  return out;
+}
+std::vector<Point> run_in_order(Estimator* est, const std::vector<test::DriveSample>& d) {
+  return run(est, d, 0.1, [](int) { return int64_t{0}; });
+}
+
+double rms(const std::vector<double>& e) {
+  double s = 0.0;
+  for (double v : e) s += v * v;
+  return e.empty() ? NAN : std::sqrt(s / static_cast<double>(e.size()));
+}
+
+// RMS of e(x) about its least-squares line. The road's level and grade are counted from where
+// the estimator started and the lasers, the suspension and the gyro see a tilted road with a
+// tilted body as they see a level one (gravity alone tells them apart, against the x
+// accelerometer's unknown offset): a level and a grade are no profile error (a profiler's
+// high-pass removes them too).
+double detrended_rms(const std::vector<double>& x, const std::vector<double>& e) {
+  const double n = static_cast<double>(x.size());
+  double mx = 0.0, me = 0.0;
+  for (size_t i = 0; i < x.size(); ++i) { mx += x[i] / n; me += e[i] / n; }
+  double sxx = 0.0, sxe = 0.0;
+  for (size_t i = 0; i < x.size(); ++i) { sxx += (x[i] - mx) * (x[i] - mx); sxe += (x[i] - mx) * (e[i] - me); }
+  const double b = sxx > 0.0 ? sxe / sxx : 0.0;
+  double r = 0.0;
+  for (size_t i = 0; i < x.size(); ++i) { const double d = e[i] - me - b * (x[i] - mx); r += d * d / n; }
+  return std::sqrt(r);
+}
+
+// Height error of the valid points whose footprint is past x0, about its line.
+double height_error_rms(const std::vector<Point>& pts, double x0, int* valid = nullptr) {
+  std::vector<double> x, e;
+  for (const Point& p : pts)
+    if (p.p.valid && p.footprint_m > x0) { x.push_back(p.footprint_m); e.push_back(p.p.height_m - p.road_m); }
+  if (valid) *valid = static_cast<int>(e.size());
+  return detrended_rms(x, e);
+}
+
+TEST(KalmanEstimator, FollowsTheBodyOverAKnownRoad) {
+  // A 10 mm (peak to peak) sine road of 5 m wavelength at 15 m/s drives the body at 3 Hz, between
+  // its body and wheel modes; with exact sensors the filter's body and road are the plant's.
+  // One laser: the process model and the inertial measurements alone (the second laser's road
+  // measurement is not yet consistent on such a road: docs/kalman.md).
+  SystemConfig c = kalman_config();
+  c.lasers.pop_back();
+  const auto d = test::drive(c, test::sine_road(0.005, 5.0, 10.0), 15.0, 8.0);
+  Estimator est(c);
+  const auto pts = run_in_order(&est, d);
+  std::vector<double> x, heave, pitch, body_heave, body_pitch;
+  for (const Point& p : pts)
+    if (p.p.valid && p.footprint_m > 15.0) {
+      x.push_back(p.footprint_m);
+      heave.push_back(p.p.body_heave_m - p.heave_m);
+      pitch.push_back(p.p.body_pitch_rad - p.pitch_rad);
+      body_heave.push_back(p.heave_m);
+      body_pitch.push_back(p.pitch_rad);
+    }
+  ASSERT_GT(heave.size(), 1000u);
+  std::printf("body heave %.3f mm, pitch %.3f mrad; errors %.4f mm, %.4f mrad, height %.4f mm\n",
+              detrended_rms(x, body_heave) * 1e3, detrended_rms(x, body_pitch) * 1e3, detrended_rms(x, heave) * 1e3,
+              rms(pitch) * 1e3, height_error_rms(pts, 15.0) * 1e3);
+  EXPECT_LT(detrended_rms(x, heave), 0.05 * detrended_rms(x, body_heave));
+  EXPECT_LT(rms(pitch), 0.05 * detrended_rms(x, body_pitch));
+  EXPECT_LT(height_error_rms(pts, 15.0), 0.1e-3);
+}
+
+TEST(KalmanEstimator, LearnsConstantOffsets) {
+  // Offsets within the config's priors: the IMU's z accelerometer +0.04 m/s^2, its x
+  // accelerometer +0.03 m/s^2 and the gyro +2 mrad/s. On a flat road at 20 m/s they are learnt:
+  // the z offset against the corners and the suspension model, the gyro's from the suspension
+  // model and the lasers, the x offset from the GPS.
+  const SystemConfig c = kalman_config();
+  test::Offsets off;
+  off.accel_z_mps2 = 0.04;
+  off.accel_x_mps2 = 0.03;
+  off.gyro_radps = 0.002;
+  const auto d = test::drive(c, test::flat_road(), 20.0, 30.0, off);
+  Estimator est(c);
+  const auto pts = run_in_order(&est, d);
+  const HalfCarFilter::Vec& x = est.kalman()->filter().x();
+  EXPECT_NEAR(x(HalfCarFilter::kBz), 0.04, 0.002);
+  EXPECT_NEAR(est.gyro_bias_radps(), 0.002, 0.05e-3);
+  // The x offset is known up to g times the tilt of the road the filter believes in (see
+  // detrended_rms): the offset minus g theta is the accelerometer's.
+  double ax = 0.0;
+  ASSERT_TRUE(est.accel_x_offset_mps2(&ax));
+  EXPECT_NEAR(ax - kGravityMps2 * x(HalfCarFilter::kTheta), 0.03, 0.005);
+}
+
+TEST(HalfCarFilter, ATiltedBeamOnAFlatRoadReadsZeroAtAnyPitch) {
+  // The second laser's road measurement: on a flat map, with the body at its true heave and
+  // pitch, the laser's reading is what the map says, whatever the pitch: no correction.
+  const SystemConfig c = kalman_config();
+  const LaserMount m = LaserMount::from_params(c.lasers[1], c.vehicle);
+  for (double pitch : {-0.03, 0.0, 0.02}) {
+    HalfCarFilter f(c);
+    HalfCarFilter::Vec x = f.x();
+    x(HalfCarFilter::kZ) = 0.004;
+    x(HalfCarFilter::kTheta) = pitch;
+    f.set(x, f.P());
+    const double mount_z = c.vehicle.cg_height_m + 0.004 - m.ahead_of_cg_m * std::sin(pitch) + m.above_cg_m * std::cos(pitch);
+    const double d = mount_z / std::cos(m.beam_angle_rad - pitch);
+    ASSERT_TRUE(f.update_road(m, d, 0.0, 0.0, 1e-8));
+    EXPECT_NEAR(f.x()(HalfCarFilter::kZ), 0.004, 1e-12) << "pitch " << pitch;
+    EXPECT_NEAR(f.x()(HalfCarFilter::kTheta), pitch, 1e-12) << "pitch " << pitch;
+  }
+}
+
+TEST(KalmanEstimator, AGpsSampleOneSecondLateIsStillFused) {
+  // GPS 1 s late although the config says 0.1 s: every sample is fused at its own instant, so
+  // the points are valid once the first one comes, and the speed is the GPS's.
+  const SystemConfig c = kalman_config();
+  const auto d = test::drive(c, test::flat_road(), 10.0, 6.0, {}, 0.05);
+  Estimator est(c);
+  const auto pts = run(&est, d, 1.0, [](int) { return int64_t{0}; });
+  // Until the x offset is learnt, a speed carried over 1 s with it is not known to the config's
+  // max_speed_sigma_mps (the points say so); a few GPS samples later it is.
+  int after = 0, valid = 0;
+  for (const Point& p : pts)
+    if (p.p.utime > d.front().imu.utime + 3'500'000) {
+      ++after;
+      valid += p.p.valid;
+    }
+  ASSERT_GT(after, 800);
+  EXPECT_GE(valid, after * 98 / 100);
+  EXPECT_NEAR(est.preview().speed_mps, 10.0, 0.1);
+}
+
+TEST(KalmanEstimator, ChannelsWithTheirOwnLatencyLoseNoSample) {
+  // Each channel's messages delayed by an exponential latency of mean 20 ms (at most 150 ms),
+  // each channel keeping its order: at least 98 % of the points valid in order are valid, and
+  // the profile is as good.
+  const SystemConfig c = kalman_config();
+  const auto d = test::drive(c, test::sine_road(0.005, 5.0, 10.0), 15.0, 8.0);
+  Estimator in_order(c), delayed(c);
+  int valid_in_order = 0, valid_delayed = 0;
+  const double rms_in_order = height_error_rms(run_in_order(&in_order, d), 15.0, &valid_in_order);
+  std::mt19937 rng(7);
+  std::exponential_distribution<double> lat(1.0 / 0.020);
+  const auto pts = run(&delayed, d, 0.1, [&](int) {
+    return static_cast<int64_t>(std::min(0.150, lat(rng)) * 1e6);
+  });
+  const double rms_delayed = height_error_rms(pts, 15.0, &valid_delayed);
+  EXPECT_GE(valid_delayed, valid_in_order * 98 / 100);
+  EXPECT_LT(rms_delayed, 1.2 * rms_in_order + 0.01e-3);
+}
+
+}  // namespace
+}  // namespace roadprofile
