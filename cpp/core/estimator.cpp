@@ -1,36 +1,18 @@
 #include "core/estimator.hpp"
 
+#include "core/input_checks.hpp"
+
 #include <algorithm>
 #include <cmath>
 
 namespace roadprofile {
 
 namespace {
-constexpr int kBackwardsRunForRestart = 20;  // consecutive backwards samples = the clock was reset
+using namespace input_checks;
 constexpr double kSettleAfterGapS = 2.0;
-constexpr double kPreviewBehindAxleM = 3.5;  // kept behind the front axle (rear wheel + margin)
 
-// Physical limits of the inputs: anything beyond is a fault, not a measurement (and finite but
-// absurd values, e.g. 1e200, would overflow the distance and the grid indices downstream).
-constexpr double kMaxAccelMps2 = 200.0;        // 20 g on the body and the IMU
-constexpr double kMaxWheelAccelMps2 = 1000.0;  // 100 g on an unsprung mass over a kerb
-constexpr double kMaxRateRadps = 35.0;         // 2000 deg/s
-constexpr int64_t kMaxUtime = int64_t{1} << 62;
 
-template <size_t N>
-bool within(const std::array<double, N>& a, double limit) {
-  for (double v : a)
-    if (!(std::abs(v) <= limit)) return false;  // also false for NaN
-  return true;
-}
-bool sane_utime(int64_t t) { return t > 0 && t < kMaxUtime; }
 
-double max_footprint_ahead_m(const SystemConfig& c) {
-  double m = 0.0;
-  for (const LaserParams& l : c.lasers)
-    m = std::max(m, l.ahead_of_front_axle_m + l.mount_height_m * std::tan(std::abs(l.beam_angle_from_vertical_deg) * M_PI / 180.0));
-  return m;
-}
 
 // How far back the speed filters' and the body states' histories reach: twice the reorder
 // window, at least 1 s (a late sample is weighed against the state at its own instant).
@@ -71,15 +53,9 @@ Estimator::Estimator(const SystemConfig& c)
 }
 
 bool Estimator::monotonic(int64_t utime, int64_t* last, int* backwards_run) {
-  if (utime > *last) { *last = utime; *backwards_run = 0; return true; }
-  if (utime < *last) ++*backwards_run;
-  if (*backwards_run >= kBackwardsRunForRestart) {
-    // Not a stray sample: this sensor's clock went back for good. Start over on the new clock.
-    restart(utime);
-    *last = utime;
-    return true;
-  }
-  return false;
+  // Not a stray sample when it goes on: this sensor's clock went back for good. Start over on
+  // the new clock.
+  return input_checks::monotonic(utime, last, backwards_run, [this](int64_t t) { restart(t); });
 }
 
 void Estimator::restart(int64_t utime) {

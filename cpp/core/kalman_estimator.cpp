@@ -4,34 +4,16 @@
 #include <cmath>
 
 #include "core/estimator.hpp"
+#include "core/input_checks.hpp"
 
 namespace roadprofile {
 
 namespace {
+using namespace input_checks;
 using F = HalfCarFilter;
-constexpr int kBackwardsRunForRestart = 20;  // consecutive backwards samples = the clock was reset
-constexpr double kPreviewBehindAxleM = 3.5;
-constexpr double kMaxAccelMps2 = 200.0;        // 20 g on the body and the IMU
-constexpr double kMaxWheelAccelMps2 = 1000.0;  // 100 g on an unsprung mass over a kerb
-constexpr double kMaxRateRadps = 35.0;         // 2000 deg/s
-constexpr int64_t kMaxUtime = int64_t{1} << 62;
 // How long the filter's history reaches back, at least (a GPS sample 1 s late is still fused).
 constexpr double kMinHistoryS = 2.0;
 
-template <size_t N>
-bool within(const std::array<double, N>& a, double limit) {
-  for (double v : a)
-    if (!(std::abs(v) <= limit)) return false;
-  return true;
-}
-bool sane_utime(int64_t t) { return t > 0 && t < kMaxUtime; }
-
-double max_footprint_ahead_m(const SystemConfig& c) {
-  double m = 0.0;
-  for (const LaserParams& l : c.lasers)
-    m = std::max(m, l.ahead_of_front_axle_m + l.mount_height_m * std::tan(std::abs(l.beam_angle_from_vertical_deg) * M_PI / 180.0));
-  return m;
-}
 size_t samples_in(double seconds, double rate_hz) { return static_cast<size_t>(std::ceil(seconds * rate_hz)) + 16; }
 }  // namespace
 
@@ -64,14 +46,9 @@ KalmanEstimator::KalmanEstimator(const SystemConfig& c)
 }
 
 bool KalmanEstimator::monotonic(int64_t utime, int64_t* last, int* backwards_run) {
-  if (utime > *last) { *last = utime; *backwards_run = 0; return true; }
-  if (utime < *last) ++*backwards_run;
-  if (*backwards_run >= kBackwardsRunForRestart) {
-    restart(utime);
-    *last = utime;
-    return true;
-  }
-  return false;
+  // Not a stray sample when it goes on: this sensor's clock went back for good. Start over on
+  // the new clock.
+  return input_checks::monotonic(utime, last, backwards_run, [this](int64_t t) { restart(t); });
 }
 
 void KalmanEstimator::restart(int64_t utime) {

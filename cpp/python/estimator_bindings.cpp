@@ -20,6 +20,18 @@ std::array<double, 4> arr4(const py::sequence& s) {
   if (py::len(s) != 4) throw std::invalid_argument("expected 4 values");
   return {s[0].cast<double>(), s[1].cast<double>(), s[2].cast<double>(), s[3].cast<double>()};
 }
+py::dict point_dict(const ProfilePoint& p) {
+  py::dict d;
+  d["utime"] = p.utime;
+  d["laser_index"] = p.laser_index;
+  d["distance_m"] = p.distance_m;
+  d["height_m"] = p.height_m;
+  d["raw_height_m"] = p.raw_height_m;
+  d["body_heave_m"] = p.body_heave_m;
+  d["body_pitch_rad"] = p.body_pitch_rad;
+  d["valid"] = p.valid;
+  return d;
+}
 const char* result_name(InputResult r) {
   switch (r) {
     case InputResult::kAccepted: return "accepted";
@@ -60,33 +72,15 @@ void bind_estimator(py::module_& m) {
       .def("add_laser", [](Estimator& e, int64_t utime, int laser_index, double distance, bool valid) {
              ProfilePoint p;
              const InputResult r = e.add_laser({utime, laser_index, distance, valid}, &p);
-             py::dict d;
+             py::dict d = point_dict(p);
              d["result"] = result_name(r);
-             d["utime"] = p.utime;
-             d["distance_m"] = p.distance_m;
-             d["height_m"] = p.height_m;
-             d["raw_height_m"] = p.raw_height_m;
-             d["body_heave_m"] = p.body_heave_m;
-             d["body_pitch_rad"] = p.body_pitch_rad;
-             d["valid"] = p.valid;
              return d;
            }, py::arg("utime"), py::arg("laser_index"), py::arg("distance_m"), py::arg("valid") = true)
       .def("points", [](Estimator& e) {
              // Mode kalman: the road points that are ready (add_laser's come later, from here).
              py::list out;
              ProfilePoint p;
-             while (e.next_point(&p)) {
-               py::dict d;
-               d["utime"] = p.utime;
-               d["laser_index"] = p.laser_index;
-               d["distance_m"] = p.distance_m;
-               d["height_m"] = p.height_m;
-               d["raw_height_m"] = p.raw_height_m;
-               d["body_heave_m"] = p.body_heave_m;
-               d["body_pitch_rad"] = p.body_pitch_rad;
-               d["valid"] = p.valid;
-               out.append(d);
-             }
+             while (e.next_point(&p)) out.append(point_dict(p));
              return out;
            })
       .def("preview", [](Estimator& e) {
