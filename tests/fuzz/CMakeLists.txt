@@ -9,7 +9,7 @@ set(RP_MAIN_BUILD "" CACHE PATH "the main CMake build folder (for generated LCM 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(lcm 1.5.3 REQUIRED CONFIG)
 set(RP_SRC ${CMAKE_CURRENT_SOURCE_DIR}/../../cpp)
-file(GLOB RP_CORE_SOURCES ${RP_SRC}/core/*.cpp)
+file(GLOB_RECURSE RP_CORE_SOURCES ${RP_SRC}/core/*.cpp)
 set(FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -g -O1)
 add_library(rp_fuzz_core STATIC ${RP_CORE_SOURCES} ${RP_SRC}/estimator/message_codec.cpp ${RP_SRC}/estimator/estimator_node.cpp)
 target_include_directories(rp_fuzz_core PUBLIC ${RP_SRC} ${RP_MAIN_BUILD}/lcmtypes)

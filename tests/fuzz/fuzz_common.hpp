@@ -36,9 +36,15 @@ inline void check_output(const std::string& ch, const std::vector<uint8_t>& d) {
   }
 }
 
-inline roadprofile::EstimatorNode make_node() {
-  return roadprofile::EstimatorNode(roadprofile::SystemConfig{}, check_output);
+// The default config's estimator in the given mode (every target runs each input through the
+// default mode and through mode kalman).
+inline roadprofile::EstimatorNode make_node(roadprofile::EstimatorMode mode = roadprofile::EstimatorMode::kComplementary) {
+  roadprofile::SystemConfig c;
+  c.estimator.mode = mode;
+  return roadprofile::EstimatorNode(c, check_output);
 }
+constexpr roadprofile::EstimatorMode kModes[] = {roadprofile::EstimatorMode::kComplementary,
+                                                 roadprofile::EstimatorMode::kKalman};
 
 inline const char* channel_for(uint8_t b) {
   static const char* channels[] = {"IMU", "CORNER_ACCEL", "VEHICLE_SPEED", "LASER_1", "LASER_2", "ROAD_PROFILE"};

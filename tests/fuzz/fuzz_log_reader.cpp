@@ -13,10 +13,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (fd < 0) return 0;
   if (write(fd, data, size) != static_cast<ssize_t>(size)) { close(fd); unlink(path); return 0; }
   close(fd);
-  {
+  for (roadprofile::EstimatorMode mode : fuzz::kModes) {
     lcm::LogFile log(path, "r");
     if (log.good()) {
-      roadprofile::EstimatorNode node = fuzz::make_node();
+      roadprofile::EstimatorNode node = fuzz::make_node(mode);
       while (const lcm::LogEvent* ev = log.readNextEvent()) {
         node.on_message(ev->channel, ev->data, ev->datalen);
         node.on_clock(ev->timestamp);
