@@ -141,8 +141,39 @@ bool KalmanEstimator::corners_at(int64_t t, CornerAccelSample* out) const {
   return false;
 }
 
+bool KalmanEstimator::lasers_cover(int64_t t) const {
+  // A laser channel that has delivered within the reorder window is waited for, until the
+  // window has passed for this instant; a silent one is not.
+  if (newest_utime_ - t >= window_us_) return true;
+  for (int64_t last : last_laser_utime_) {
+    const bool live = last != INT64_MIN && newest_utime_ - last < window_us_;
+    if (live && last < t) return false;
+  }
+  return true;
+}
+
+void KalmanEstimator::fuse_lasers_at(int64_t t) {
+  // The lasers that see mapped road, in their order, at the step of their instant: the same
+  // measurements at the same steps whatever order their messages came in.
+  for (size_t i = 0; i < lasers_.size(); ++i) {
+    if (!remeasures_[i]) continue;
+    const RingBuffer<LaserSample>& q = lasers_[i];
+    for (size_t k = q.size(); k-- > 0;) {
+      const LaserSample& s = q[k];
+      const int64_t ts = s.utime + static_cast<int64_t>(std::llround(config_.sensors.laser_time_offset_s * 1e6));
+      if (ts < t) break;
+      if (ts != t) continue;
+      const LaserParams& lp = config_.lasers[i];
+      if (s.valid && std::isfinite(s.distance_m) && s.distance_m >= lp.range_min_m && s.distance_m <= lp.range_max_m)
+        fuse_road(s);
+      break;
+    }
+  }
+}
+
 void KalmanEstimator::advance() {
-  // Step through the IMU samples whose corner readings have come (or will not come).
+  // Step through the IMU samples whose corner readings and laser samples have come (or will
+  // not come).
   while (!imu_.empty()) {
     const ImuSample imu = imu_.front();
     CornerAccelSample c;
@@ -151,9 +182,12 @@ void KalmanEstimator::advance() {
       const bool may_come = last_corner_utime_ != INT64_MIN ? last_corner_utime_ < imu.utime : true;
       if (may_come && newest_utime_ - imu.utime < window_us_) break;  // wait for them
     }
+    if (!lasers_cover(imu.utime)) break;
     imu_.pop_front();
     step(imu, have ? &c : nullptr);
+    fuse_lasers_at(imu.utime);
     while (!corners_.empty() && corners_.size() > 2 && corners_[1].utime <= imu.utime) corners_.pop_front();
+    emit_lasers();
   }
   // GPS samples the history covers, in their order.
   while (!speeds_.empty() && !history_.empty() && speeds_.front().utime <= history_.back().utime) {
@@ -338,7 +372,6 @@ void KalmanEstimator::emit(const LaserSample& s, bool inertial_missing) {
   const bool in_range = s.valid && std::isfinite(s.distance_m) && s.distance_m >= lp.range_min_m && s.distance_m <= lp.range_max_m;
   if (!in_range) { map_.break_line(s.laser_index); return; }
   p.raw_height_m = raw_height_m(m, s.distance_m);
-  if (remeasures_[li] && !inertial_missing && !history_.empty() && history_.back().utime == s.utime) fuse_road(s);
   const int64_t t = s.utime + static_cast<int64_t>(std::llround(config_.sensors.laser_time_offset_s * 1e6));
   F::Vec x;
   double heave_var = 0.0, speed_var = 0.0;

@@ -1,8 +1,8 @@
 // Mode kalman: one Kalman filter (filter/half_car_filter.hpp) fused on a delayed horizon.
 //
 // Every input goes into its channel's buffer; the filter steps at the IMU's instants, each step
-// once the corner accelerometers have covered its instant (or have been silent for the reorder
-// window, and the step goes without them). A laser sample becomes a road point as soon as the
+// once the corner accelerometers and the lasers have covered its instant (a channel silent for
+// the reorder window is not waited for, and the step goes without it). A laser sample becomes a road point as soon as the
 // filter has stepped past its instant, from the state interpolated to it; the road map it writes
 // drives the model when the wheels get there. A GPS sample is fused at its own instant however
 // late it comes within the history: the filter goes back to the step of its instant, fuses it and
@@ -70,6 +70,8 @@ class KalmanEstimator {
   bool fuse_speed(const SpeedSample& s);
   void emit_lasers();
   void fuse_road(const LaserSample& s);
+  bool lasers_cover(int64_t utime) const;
+  void fuse_lasers_at(int64_t utime);
   void emit(const LaserSample& s, bool inertial_missing);
   bool state_at(int64_t utime, HalfCarFilter::Vec* x, double* heave_var, double* speed_var) const;
   double road_at(double x_m, double* held) const;

@@ -214,3 +214,47 @@ TEST(KalmanEstimator, ChannelsWithTheirOwnLatencyLoseNoSample) {
 
 }  // namespace
 }  // namespace roadprofile
+
+namespace roadprofile {
+namespace {
+
+TEST(KalmanEstimator, DistanceGoesOnAcrossAForwardClockJump) {
+  // Every channel's clock jumps 1 h forward in mid-drive (the sensors' clock was reset, the
+  // car drove on): the distance goes on from where it was, not 50 km on, and the points are
+  // valid again within 2 s of the jump.
+  const SystemConfig c = kalman_config();
+  auto d = test::drive(c, test::flat_road(), 14.0, 12.0, {}, 0.05);
+  const int64_t jump = int64_t{3600} * 1'000'000;
+  const int64_t at = d.front().imu.utime + 6'000'000;
+  for (test::DriveSample& s : d) {
+    if (s.imu.utime < at) continue;
+    s.imu.utime += jump;
+    s.corner.utime += jump;
+    s.speed.utime += jump;
+    for (LaserSample& l : s.lasers) l.utime += jump;
+  }
+  Estimator est(c);
+  const auto pts = run_in_order(&est, d);
+  // The position error (estimated minus true footprint) of the last valid point before the jump
+  // and of the first after it.
+  double before = NAN, after = NAN;
+  int late = 0, late_valid = 0;
+  for (const Point& p : pts) {
+    if (!p.p.valid || p.p.laser_index != 0) continue;
+    if (p.p.utime < at) before = p.p.distance_m - p.footprint_m;
+    else if (std::isnan(after)) after = p.p.distance_m - p.footprint_m;
+  }
+  for (const Point& p : pts)
+    if (p.p.utime > at + jump + 2'000'000) { ++late; late_valid += p.p.valid; }
+  ASSERT_FALSE(std::isnan(before));
+  ASSERT_FALSE(std::isnan(after));
+  std::printf("position error before the jump %.3f m, after %.3f m\n", before, after);
+  // The distance the car drove is the distance counted (within the gap's 5 ms of travel and
+  // the drift the speed's error leaves).
+  EXPECT_NEAR(after, before, 0.3);
+  EXPECT_GT(late, 1000);
+  EXPECT_GE(late_valid, late * 98 / 100);
+}
+
+}  // namespace
+}  // namespace roadprofile

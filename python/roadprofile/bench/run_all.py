@@ -47,8 +47,8 @@ def main(argv=None):
     p.add_argument("--seeds", type=int, default=10, help="seeds per accuracy scenario (default 10)")
     p.add_argument("--quick", action="store_true", help="2 seeds and 2-minute speed runs")
     a = p.parse_args(argv)
-    from roadprofile.bench import (accuracy, calibration, latency, plant_speed, position_reference, replay_soak,
-                                   replay_speed)
+    from roadprofile.bench import (accuracy, calibration, latency, network_latency, plant_speed, position_reference,
+                                   replay_soak, replay_speed)
     from roadprofile.lcm_util import binary
     seeds = 2 if a.quick else a.seeds
     minutes = "2" if a.quick else "10"
@@ -69,6 +69,8 @@ def main(argv=None):
     cal = calibration.main(["--runs", "5" if a.quick else "50"])
     print("== estimator accuracy ==")
     table = accuracy.main(["--seeds", str(seeds)])
+    print("== sensor-network latency ==")
+    network = network_latency.main(["--seeds", str(min(seeds, 5))])
     print("== position references ==")
     positions = position_reference.main(["--seeds", str(seeds)])
     out = repo_root() / "bench" / "results"
@@ -76,7 +78,8 @@ def main(argv=None):
     soak_line = [l for l in soak.stdout.splitlines() if l.startswith("soak") or l.startswith("  heave")]
     (out / "results.json").write_text(json.dumps(dict(info, plant=plant, replay=replay, live=live, soak=soak.stdout,
                                                       replay_soak=long_replay,
-                                                      calibration=cal, accuracy=table, positions=positions), indent=1))
+                                                      calibration=cal, accuracy=table, network_latency=network["summary"],
+                                                      positions=positions), indent=1))
     m = info["machine"]
     md = [f"# Benchmark results\n",
           f"Made by `./tools/bench` on {info['date']}, commit {info['commit']}, {m['cpu']} ({m['cores']} cores, "
@@ -101,6 +104,7 @@ def main(argv=None):
           + long_replay.get("summary", long_replay.get("skipped", "")) + "\n",
           "## Calibration\n", calibration.format_result(cal) + "\n",
           "## Estimator accuracy\n", accuracy.format_table(table, seeds) + "\n",
+          "## Sensor-network latency\n", network["markdown"] + "\n",
           "## Position references\n", position_reference.format_table(positions, seeds)]
     (out / "results.md").write_text("\n".join(md) + "\n")
     print(f"\nwrote {out / 'results.md'} and {out / 'results.json'}")

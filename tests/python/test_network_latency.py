@@ -1,0 +1,38 @@
+"""Mode kalman under a realistic sensor network: each channel's messages delayed by an exponential
+latency (mean 20 ms, at most 150 ms), each channel keeping its order. A plant log, rewritten as the
+network would deliver it, replayed by the real binary: no valid point is lost to arrival order and
+the profile is as good as in order."""
+
+import lcm
+
+from roadprofile.bench.network_latency import replay
+from roadprofile.sim.network_latency import delay_log
+
+
+def test_the_delayed_log_keeps_each_channels_order_and_every_message(sim_log, tmp_path):
+    log = sim_log("bump30", "--road", "bump", "--speed-kph", "30")
+    late = tmp_path / "late.lcmlog"
+    delay_log(str(log), str(late), 0.020, 0.150, seed=1)
+    original = [(e.channel, e.data) for e in lcm.EventLog(str(log), "r")]
+    delayed = list(lcm.EventLog(str(late), "r"))
+    assert sorted(original) == sorted((e.channel, e.data) for e in delayed)
+    assert all(b.timestamp >= a.timestamp for a, b in zip(delayed, delayed[1:]))
+    per_channel = {}
+    for e in delayed:
+        per_channel.setdefault(e.channel, []).append(e.data)
+    for ch in per_channel:
+        assert per_channel[ch] == [d for c, d in original if c == ch], ch
+    # Channels do overtake each other: the order across channels changed.
+    assert [c for c, _ in original] != [e.channel for e in delayed]
+
+
+def test_kalman_loses_no_valid_point_to_network_latency(sim_log, tmp_path):
+    log = sim_log("bump30", "--road", "bump", "--speed-kph", "30")
+    late = tmp_path / "late.lcmlog"
+    delay_log(str(log), str(late), 0.020, 0.150, seed=2)
+    in_order = replay(log, "kalman", tmp_path / "a.lcmlog")
+    delayed = replay(late, "kalman", tmp_path / "b.lcmlog")
+    assert delayed["valid"] >= 0.98 * in_order["valid"]
+    assert delayed["rms_mm"] <= 1.2 * in_order["rms_mm"]
+    # A point waits for its instant's inertial and laser messages at most: the window is 0.3 s.
+    assert delayed["waits_ms"].max() < 300.0
