@@ -83,6 +83,23 @@ void bind_estimator(py::module_& m) {
              while (e.next_point(&p)) out.append(point_dict(p));
              return out;
            })
+      .def_property_readonly("deferred_output", &Estimator::deferred_output,
+                             "True in mode kalman: road points come from points(), not add_laser")
+      .def("kalman_state", [](const Estimator& e) -> py::object {
+             // Mode kalman, for diagnostics: the newest step's state, its 1-sigma, the last
+             // inertial update's innovations with their predicted 1-sigma, and the tyres' contact.
+             if (!e.kalman()) return py::none();
+             const HalfCarFilter& f = e.kalman()->filter();
+             std::vector<double> x(f.x().data(), f.x().data() + HalfCarFilter::N), sigma;
+             for (int i = 0; i < HalfCarFilter::N; ++i) sigma.push_back(f.sigma(i));
+             py::dict d;
+             d["x"] = x;
+             d["sigma"] = sigma;
+             d["innovations"] = std::vector<double>(f.innovations().begin(), f.innovations().end());
+             d["innovation_sigmas"] = std::vector<double>(f.innovation_sigmas().begin(), f.innovation_sigmas().end());
+             d["contact"] = f.contact();
+             return d;
+           })
       .def("preview", [](Estimator& e) {
              const Preview& p = e.preview();
              py::dict d;

@@ -33,6 +33,14 @@ def run_log(path: str, config_path: str | None = None, mode: str = "", diagnosti
     laser_ch = {l["channel"]: i for i, l in enumerate(cfg.lasers)}
     ids = [l["sensor_id"] for l in cfg.lasers]
     rows = {sid: {f: [] for f in FIELDS + (("model_heave_m", "model_pitch_rad") if diagnostics else ())} for sid in ids}
+    def take(p, i):
+        r = rows[ids[i]]
+        for f in FIELDS:
+            r[f].append(p[f])
+        if diagnostics:
+            r["model_heave_m"].append(est.model_heave_m)
+            r["model_pitch_rad"].append(est.model_pitch_rad)
+
     for ev in lcm.EventLog(path, "r"):
         ch = ev.channel
         if ch not in (imu_ch, corner_ch, speed_ch) and ch not in laser_ch:
@@ -50,13 +58,11 @@ def run_log(path: str, config_path: str | None = None, mode: str = "", diagnosti
         elif ch in laser_ch and hasattr(m, "distance_m") and hasattr(m, "sensor_id"):
             i = laser_ch[ch]
             p = est.add_laser(m.utime, i, m.distance_m, m.valid)
-            if p["result"] in ("accepted", "invalid"):
-                r = rows[ids[i]]
-                for f in FIELDS:
-                    r[f].append(p[f])
-                if diagnostics:
-                    r["model_heave_m"].append(est.model_heave_m)
-                    r["model_pitch_rad"].append(est.model_pitch_rad)
+            if p["result"] in ("accepted", "invalid") and not est.deferred_output:
+                take(p, i)
+        # Mode kalman gives its points when they are ready, after any message.
+        for p in est.points():
+            take(p, p["laser_index"])
     return {sid: {f: np.array(v, dtype=np.int64 if f == "utime" else (bool if f == "valid" else float))
                   for f, v in r.items()} for sid, r in rows.items()}
 

@@ -100,7 +100,7 @@ def score_laser(prof: dict, truth: dict, sensor_id: str, bump: tuple[float, floa
     start = foot.min() + skip_m if foot.size else 0.0
     grid, hp = highpass_distance(foot, err)
     _, hp_raw = highpass_distance(foot, raw_err)
-    body = (grid > start) & (grid < grid.max() - 1.0) if grid.size else grid
+    body = (grid > start) & (grid < grid.max() - 1.0) if grid.size else np.zeros(0, bool)
     after = after_raw = bump_err = None
     if bump is not None and foot.size:
         b0, b1 = bump
@@ -115,7 +115,7 @@ def score_laser(prof: dict, truth: dict, sensor_id: str, bump: tuple[float, floa
             bump_err = abs(est_h - true_h) * 1e3
     drift, drift_at = position_drift_10m(foot, pos_err)
     grid91, hp91 = highpass_distance(foot, err, LONG_WAVELENGTH_M)
-    body91 = (grid91 > start) & (grid91 < grid91.max() - 1.0) if grid91.size else grid91
+    body91 = (grid91 > start) & (grid91 < grid91.max() - 1.0) if grid91.size else np.zeros(0, bool)
     level = None
     if bump is not None and foot.size:
         b0, b1 = bump

@@ -49,7 +49,7 @@ HalfCarFilter::HalfCarFilter(const SystemConfig& c) : c_(c), model_(c.vehicle) {
   Qc_(kDzf, kDzf) += nm * nm;
   Qc_(kDzr, kDzr) += nm * nm;
   const double da = sp.accel_bias_drift_mps2_per_rts, dg = sp.gyro_bias_drift_radps_per_rts;
-  Qc_(kBx, kBx) = e.accel_bias_drift_mps2_per_rts * e.accel_bias_drift_mps2_per_rts;
+  Qc_(kBx, kBx) = da * da;  // the datasheet instability: the pitch is in the model, not in this offset
   Qc_(kBg, kBg) = dg * dg;
   Qc_(kBz, kBz) = da * da;
   for (int i : {kBcf, kBcr, kBwf, kBwr}) Qc_(i, i) = da * da / 2.0;  // pair means
