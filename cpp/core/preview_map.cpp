@@ -31,18 +31,22 @@ void PreviewMap::put(int64_t index, double h) {
 void PreviewMap::add(int laser, double x, double h) {
   if (!(std::abs(x) < kMaxDistanceM) || !std::isfinite(h)) return;
   Last& last = last_[static_cast<size_t>(laser)];
-  const int64_t k = static_cast<int64_t>(std::floor(x / spacing_));
-  const int64_t k0 = static_cast<int64_t>(std::floor(last.x / spacing_));
-  if (last.have && std::abs(x - last.x) < kMaxJoinGapM && k != k0) {
-    // Fill the cells strictly between the previous point and this one along the line.
-    const int64_t step = k > k0 ? 1 : -1;
-    for (int64_t j = k0 + step; j != k; j += step) {
+  if (last.have && std::abs(x - last.x) < kMaxJoinGapM) {
+    // Every cell whose centre the line from the previous point to this one passes takes the
+    // line's height at its centre: a cell's value is the road at its centre.
+    const double lo = std::min(last.x, x), hi = std::max(last.x, x);
+    const int64_t k0 = static_cast<int64_t>(std::ceil(lo / spacing_ - 0.5));
+    const int64_t k1 = static_cast<int64_t>(std::floor(hi / spacing_ - 0.5));
+    for (int64_t j = k0; j <= k1; ++j) {
       const double xc = (static_cast<double>(j) + 0.5) * spacing_;
-      const double f = std::clamp((xc - last.x) / (x - last.x), 0.0, 1.0);
+      if (xc == last.x && x > last.x) continue;  // taken with the previous point's line already
+      const double f = hi > lo ? std::clamp((xc - last.x) / (x - last.x), 0.0, 1.0) : 0.0;
       put(j, last.h + f * (h - last.h));
     }
+  } else {
+    // A line's first point: its cell takes it (until the line passes the cell's centre).
+    put(static_cast<int64_t>(std::floor(x / spacing_)), h);
   }
-  put(k, h);
   last = {true, x, h};
 }
 
