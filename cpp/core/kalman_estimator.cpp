@@ -238,6 +238,12 @@ F::Input KalmanEstimator::input_at(double s, double v, double accel_x) {
   const double slope_sigma = std::sqrt(2.0 * sl * sl + 16.0 * join * join) / spacing;
   u.road_rate_sigma_mps = slope_sigma * std::abs(v);
   u.accel_x_mps2 = accel_x;
+  // The road between laser samples, unknown to the map: a road of roughness r (an ISO 8608 road
+  // with w = 2 is a random walk in distance, r m^2 per metre) strays from the straight join by
+  // a Brownian bridge of variance r spacing / 6, its slope by r / spacing. What it does to the
+  // wheels the model cannot predict: the wheel accelerometers see it.
+  u.unmapped_road_sigma_m = std::sqrt(roughness_m2pm_ * spacing / 6.0);
+  u.unmapped_road_rate_sigma_mps = std::sqrt(roughness_m2pm_ / spacing) * std::abs(v);
   return u;
 }
 
@@ -384,6 +390,7 @@ void KalmanEstimator::emit(const LaserSample& s, bool inertial_missing) {
   p.distance_m = x(F::kS) + r.footprint_ahead_of_axle_m;
   p.valid = valid_state(speed_var, x(F::kV)) && std::isfinite(p.height_m) && std::isfinite(p.distance_m);
   if (p.valid) {
+    if (!remeasures_[li]) learn_roughness(p.distance_m, p.height_m);
     map_.add(s.laser_index, p.distance_m, p.height_m);
     last_laser_ok_utime_ = s.utime;
   } else {
@@ -409,6 +416,24 @@ void KalmanEstimator::fuse_road(const LaserSample& s) {
   st.roads[static_cast<size_t>(st.num_roads++)] = {s.laser_index, s.distance_m, h0, slope, variance};
   st.x = filter_.x();
   st.P = filter_.P();
+}
+
+void KalmanEstimator::learn_roughness(double x, double h) {
+  // The road's roughness from the front-most laser's consecutive samples: the mean square of
+  // their height step per metre, less the part the laser's noise makes, averaged over the last
+  // kRoughnessLengthM of road.
+  constexpr double kRoughnessLengthM = 5.0;
+  const double d = x - rough_last_x_m_;
+  if (rough_have_last_ && d > 1e-4 && d < 0.5) {
+    const double sl = config_.sensors.laser_noise_m;
+    const double dh = h - rough_last_h_m_;
+    const double sample = std::max(0.0, (dh * dh - 2.0 * sl * sl) / d);
+    const double w = std::min(1.0, d / kRoughnessLengthM);
+    roughness_m2pm_ += w * (sample - roughness_m2pm_);
+  }
+  rough_have_last_ = true;
+  rough_last_x_m_ = x;
+  rough_last_h_m_ = h;
 }
 
 void KalmanEstimator::emit_lasers() {

@@ -70,6 +70,7 @@ class KalmanEstimator {
   bool fuse_speed(const SpeedSample& s);
   void emit_lasers();
   void fuse_road(const LaserSample& s);
+  void learn_roughness(double x_m, double height_m);
   bool lasers_cover(int64_t utime) const;
   void fuse_lasers_at(int64_t utime);
   void emit(const LaserSample& s, bool inertial_missing);
@@ -97,6 +98,9 @@ class KalmanEstimator {
   PreviewMap map_;
   double road_front_m_ = 0.0, road_rear_m_ = 0.0;
   HalfCarFilter::Input last_input_;
+  // The road's roughness (m^2 of height step variance per metre of road), learnt by the lasers.
+  double roughness_m2pm_ = 0.0, rough_last_x_m_ = 0.0, rough_last_h_m_ = 0.0;
+  bool rough_have_last_ = false;
 
   int64_t last_imu_utime_ = INT64_MIN, last_corner_utime_ = INT64_MIN, last_speed_utime_ = INT64_MIN;
   std::vector<int64_t> last_laser_utime_;

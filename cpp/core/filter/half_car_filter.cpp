@@ -252,13 +252,20 @@ HalfCarFilter::Used HalfCarFilter::update_inertial(const Input& u, const Inertia
       H(k.bias) += 1.0;
       take(scalar_update(H, k.reading - h, r_accel_pair_));
     }
-    // Wheel sensors: the unsprung masses' vertical specific force.
+    // Wheel sensors: the unsprung masses' vertical specific force, and what the road the map
+    // cannot resolve does to them through the tyre.
     const Corner wheel[2] = {{m.wheel_front_mps2, kBwf, 1.0, kDzf}, {m.wheel_rear_mps2, kBwr, 1.0, kDzr}};
+    const double kt = c_.vehicle.tyre_stiffness_npm, ct = c_.vehicle.tyre_damping_nspm;
+    const double tyre_n2 = std::pow(kt * u.unmapped_road_sigma_m, 2) + std::pow(ct * u.unmapped_road_rate_sigma_mps, 2);
+    const double unmapped[2] = {tyre_n2 / std::pow(c_.vehicle.front_unsprung_mass_kg, 2),
+                                tyre_n2 / std::pow(c_.vehicle.rear_unsprung_mass_kg, 2)};
+    int wi = 0;
     for (const Corner& k : wheel) {
+      const double r_unmapped = unmapped[wi++];
       Row H = A_[mode_].row(k.accel_row);
       H(k.bias) += 1.0;
       const double h = acceleration(k.accel_row, u) + g + x_(k.bias);
-      take(scalar_update(H, k.reading - h, r_accel_pair_));
+      take(scalar_update(H, k.reading - h, r_accel_pair_ + r_unmapped));
     }
   }
   return used;
