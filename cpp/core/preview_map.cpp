@@ -28,9 +28,20 @@ void PreviewMap::put(int64_t index, double h) {
   c.count += 1;
 }
 
+void PreviewMap::unput(int64_t index, double h) {
+  const int64_t n = static_cast<int64_t>(cells_.size());
+  Cell& c = cells_[static_cast<size_t>(((index % n) + n) % n)];
+  if (c.index != index || c.count == 0) return;  // overwritten since (a lap of the ring ago)
+  c.sum -= h;
+  c.count -= 1;
+}
+
 void PreviewMap::add(int laser, double x, double h) {
   if (!(std::abs(x) < kMaxDistanceM) || !std::isfinite(h)) return;
   Last& last = last_[static_cast<size_t>(laser)];
+  // The previous point's own cell held it provisionally (its centre not yet reached by a line).
+  if (last.provisional) unput(last.provisional_cell, last.h);
+  last.provisional = false;
   if (last.have && std::abs(x - last.x) < kMaxJoinGapM) {
     // Every cell whose centre the line from the previous point to this one passes takes the
     // line's height at its centre: a cell's value is the road at its centre.
@@ -43,11 +54,18 @@ void PreviewMap::add(int laser, double x, double h) {
       const double f = hi > lo ? std::clamp((xc - last.x) / (x - last.x), 0.0, 1.0) : 0.0;
       put(j, last.h + f * (h - last.h));
     }
-  } else {
-    // A line's first point: its cell takes it (until the line passes the cell's centre).
-    put(static_cast<int64_t>(std::floor(x / spacing_)), h);
   }
+  // This point's own cell, if no line has reached its centre yet, holds the point until one does.
+  const int64_t k = static_cast<int64_t>(std::floor(x / spacing_));
+  const double xc = (static_cast<double>(k) + 0.5) * spacing_;
+  const bool reached = last.have && std::abs(x - last.x) < kMaxJoinGapM &&
+                       xc >= std::min(last.x, x) && xc <= std::max(last.x, x);
   last = {true, x, h};
+  if (!reached) {
+    put(k, h);
+    last.provisional = true;
+    last.provisional_cell = k;
+  }
 }
 
 bool PreviewMap::cell(int64_t k, double* h) const {

@@ -17,7 +17,8 @@ class PreviewMap {
   // joined by a line, so that every cell they pass gets a value at any speed.
   void add(int laser, double distance_m, double height_m);
   // A laser lost track (invalid sample): do not join its next point to the previous one.
-  void break_line(int laser) { last_[laser].have = false; }
+  // (Its last point keeps its cell.)
+  void break_line(int laser) { last_[laser].have = false; last_[laser].provisional = false; }
   void clear();
   // Height at distance x (nearest cell); false when no laser has measured that cell.
   bool height_at(double x_m, double* height_m) const;
@@ -28,8 +29,14 @@ class PreviewMap {
 
  private:
   struct Cell { int64_t index = INT64_MIN; double sum = 0.0; int count = 0; };
-  struct Last { bool have = false; double x = 0.0, h = 0.0; };
+  struct Last {
+    bool have = false;
+    double x = 0.0, h = 0.0;
+    bool provisional = false;  // the point itself sits in its cell until a line reaches the centre
+    int64_t provisional_cell = 0;
+  };
   void put(int64_t index, double h);
+  void unput(int64_t index, double h);
   bool cell(int64_t index, double* h) const;
   double spacing_;
   std::vector<Cell> cells_;

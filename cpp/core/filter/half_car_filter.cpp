@@ -1,6 +1,7 @@
 #include "core/filter/half_car_filter.hpp"
 
 #include <cmath>
+#include <stdexcept>
 #include <unsupported/Eigen/MatrixFunctions>
 
 namespace roadprofile {
@@ -62,6 +63,11 @@ HalfCarFilter::HalfCarFilter(const SystemConfig& c) : c_(c), model_(c.vehicle) {
   r_speed_ = e.gps_speed_sigma_mps * e.gps_speed_sigma_mps;
 
   nominal_dt_s_ = 1.0 / fs;
+  // The offsets from kMoving on have no dynamics: what propagate_covariance relies on.
+  for (int mode = 0; mode < 4; ++mode)
+    if (A_[mode].rightCols<N - kMoving>().cwiseAbs().maxCoeff() != 0.0 ||
+        A_[mode].bottomRows<N - kMoving>().cwiseAbs().maxCoeff() != 0.0)
+      throw std::logic_error("HalfCarFilter: an offset state without dynamics has them");
   for (int mode = 0; mode < 4; ++mode) {
     discretise(nominal_dt_s_, mode, &nominal_[mode]);
     discretise(nominal_dt_s_ / kSubsteps, mode, &nominal_sub_[mode]);
@@ -162,7 +168,7 @@ void HalfCarFilter::predict(double dt, const Input& u0, const Input& u1) {
   x_ = d->phi * x0 + d->gamma0 * v0 + d->gamma1 * (v1 - v0);
   const InputMatrix* road_gamma = &d->gamma0;
   if (contact_mode(x_, u1) == mode_) {
-    P_ = d->phi * P_ * d->phi.transpose() + d->q;
+    propagate_covariance(d->phi, d->q);
   } else {
     // A tyre leaves or meets the road within the step: sub-steps, each in its own mode (the
     // plant's discretisation, coarser).
@@ -175,7 +181,7 @@ void HalfCarFilter::predict(double dt, const Input& u0, const Input& u1) {
       mode_ = contact_mode(x_, uk);
       const Discrete& ds = discrete(dt, mode_, kSubsteps);
       x_ = ds.phi * x_ + ds.gamma0 * a + ds.gamma1 * w;
-      P_ = ds.phi * P_ * ds.phi.transpose() + ds.q;
+      propagate_covariance(ds.phi, ds.q);
     }
     mode_ = contact_mode(x_, u1);
   }
@@ -191,6 +197,22 @@ void HalfCarFilter::predict(double dt, const Input& u0, const Input& u1) {
   }
 }
 
+void HalfCarFilter::propagate_covariance(const Mat& phi, const Mat& q) {
+  // P = phi P phi' + q, where only the first kMoving states move: the offsets after them have no
+  // dynamics (phi is the identity on them and has no coupling to them).
+  constexpr int M = kMoving, R = N - kMoving;
+  const Eigen::Matrix<double, M, M> f = phi.topLeftCorner<M, M>();
+  Eigen::Matrix<double, M, M> fp;
+  // Coefficient-based products: at these small fixed sizes faster than the blocked kernel.
+  fp.noalias() = f.lazyProduct(P_.topLeftCorner<M, M>());
+  P_.topLeftCorner<M, M>().noalias() = fp.lazyProduct(f.transpose());
+  Eigen::Matrix<double, M, R> cross;
+  cross.noalias() = f.lazyProduct(P_.topRightCorner<M, R>());
+  P_.topRightCorner<M, R>() = cross;
+  P_.bottomLeftCorner<R, M>() = cross.transpose();
+  P_ += q;
+}
+
 double HalfCarFilter::acceleration(int row, const Input& u) const {
   return A_[mode_].row(row).dot(x_) + B_[mode_].row(row).dot(input_vector(u));
 }
@@ -198,7 +220,7 @@ double HalfCarFilter::acceleration(int row, const Input& u) const {
 double HalfCarFilter::accel_x_mps2(const Input& u) const { return acceleration(kV, u); }
 
 bool HalfCarFilter::scalar_update(const Row& H, double innovation, double variance) {
-  const Eigen::Matrix<double, N, 1> PHt = P_ * H.transpose();
+  const Eigen::Matrix<double, N, 1> PHt = P_.lazyProduct(H.transpose());
   const double S = H.dot(PHt) + variance;
   if (innov_index_ < 7) {
     innov_[innov_index_] = innovation;

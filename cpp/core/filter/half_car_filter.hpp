@@ -47,6 +47,7 @@ class HalfCarFilter {
   using Mat = Eigen::Matrix<double, N, N>;
   using Row = Eigen::Matrix<double, 1, N>;
   enum State { kZ = 0, kTheta, kZf, kZr, kDz, kDtheta, kDzf, kDzr, kV, kS, kBx, kBg, kBz, kBcf, kBcr, kBwf, kBwr };
+  static constexpr int kMoving = kBg;  // the states with dynamics; the offsets after them hold
 
   // What drives the model at one instant; over a step it goes linearly from the inputs at its
   // start to those at its end (a first-order hold, as the plant integrates it).
@@ -128,6 +129,7 @@ class HalfCarFilter {
   struct Cache { double dt_s = -1.0; Discrete d; };
   std::array<std::array<Cache, 2>, 4> other_;  // other step lengths, whole and sub-steps
   void discretise(double dt_s, int mode, Discrete* d) const;
+  void propagate_covariance(const Mat& phi, const Mat& q);
   const Discrete& discrete(double dt_s, int mode, int substeps);
   double r_accel_, r_accel_pair_, r_gyro_, r_speed_;
   double gate_sigma_ = 5.0;

@@ -28,7 +28,9 @@ def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--minutes", type=float, default=10.0)
     p.add_argument("--runs", type=int, default=5)
+    p.add_argument("--mode", help="estimator mode (default: the config's)")
     a = p.parse_args(argv)
+    mode = ["--mode", a.mode] if a.mode else []
     seconds = a.minutes * 60
     with tempfile.TemporaryDirectory() as tmp:
         log, out = os.path.join(tmp, "in.lcmlog"), os.path.join(tmp, "out.lcmlog")
@@ -39,13 +41,13 @@ def main(argv=None) -> dict:
         rates = []
         for _ in range(a.runs):
             t0 = time.perf_counter()
-            subprocess.run(["taskset", "-c", "0", binary("roadprofile-estimator"), "--quiet", "--replay", log,
+            subprocess.run(["taskset", "-c", "0", binary("roadprofile-estimator"), "--quiet", *mode, "--replay", log,
                             "--output", out], check=True, env=lcm_env())
             rates.append(n / (time.perf_counter() - t0))
     r = np.array(rates)
     res = dict(messages=n, median_msgs_per_s=float(np.median(r)), min_msgs_per_s=float(r.min()),
-               max_msgs_per_s=float(r.max()), runs=a.runs)
-    print(f"replay: {n} input messages ({seconds:.0f} s of driving), {a.runs} runs on one core: median "
+               max_msgs_per_s=float(r.max()), runs=a.runs, mode=a.mode or "config")
+    print(f"replay ({res['mode']} mode): {n} input messages ({seconds:.0f} s of driving), {a.runs} runs on one core: median "
           f"{res['median_msgs_per_s']:,.0f} msg/s (min {res['min_msgs_per_s']:,.0f}, max {res['max_msgs_per_s']:,.0f}); "
           f"target >= 500,000")
     return res
