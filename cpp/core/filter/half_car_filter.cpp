@@ -188,12 +188,11 @@ void HalfCarFilter::predict(double dt, const Input& u0, const Input& u1) {
   // The road under the wheels is the lasers' measurement, with their noise: its error over the
   // step moves the state by gamma's road columns.
   if (u1.road_sigma_m > 0.0) {
+    // Only the states with dynamics are moved by it.
     const double sw = u1.road_sigma_m, sdw = u1.road_rate_sigma_mps;
-    for (int k = 0; k < 4; ++k) {
-      const double s = (k % 2 == 0) ? sw : sdw;
-      const Eigen::Matrix<double, N, 1> gk = road_gamma->col(k) * s;
-      P_.noalias() += gk * gk.transpose();
-    }
+    Eigen::Matrix<double, kMoving, 4> G;
+    for (int k = 0; k < 4; ++k) G.col(k) = road_gamma->col(k).head<kMoving>() * ((k % 2 == 0) ? sw : sdw);
+    P_.topLeftCorner<kMoving, kMoving>().noalias() += G.lazyProduct(G.transpose());
   }
 }
 
@@ -220,7 +219,8 @@ double HalfCarFilter::acceleration(int row, const Input& u) const {
 double HalfCarFilter::accel_x_mps2(const Input& u) const { return acceleration(kV, u); }
 
 bool HalfCarFilter::scalar_update(const Row& H, double innovation, double variance) {
-  const Eigen::Matrix<double, N, 1> PHt = P_.lazyProduct(H.transpose());
+  // P is kept in its lower triangle while updates go on (symmetric() makes it whole again).
+  const Eigen::Matrix<double, N, 1> PHt = P_.selfadjointView<Eigen::Lower>() * H.transpose();
   const double S = H.dot(PHt) + variance;
   if (innov_index_ < 7) {
     innov_[innov_index_] = innovation;
@@ -231,9 +231,11 @@ bool HalfCarFilter::scalar_update(const Row& H, double innovation, double varian
   if (innovation * innovation > gate_sigma_ * gate_sigma_ * S) return false;  // an outlier
   const Eigen::Matrix<double, N, 1> K = PHt / S;
   x_.noalias() += K * innovation;
-  P_.noalias() -= K * PHt.transpose();
+  P_.selfadjointView<Eigen::Lower>().rankUpdate(PHt, -1.0 / S);
   return true;
 }
+
+void HalfCarFilter::symmetric() { P_.triangularView<Eigen::StrictlyUpper>() = P_.transpose(); }
 
 HalfCarFilter::Used HalfCarFilter::update_inertial(const Input& u, const Inertial& m) {
   Used used;
@@ -290,6 +292,7 @@ HalfCarFilter::Used HalfCarFilter::update_inertial(const Input& u, const Inertia
       take(scalar_update(H, k.reading - h, r_accel_pair_ + r_unmapped));
     }
   }
+  symmetric();
   return used;
 }
 
@@ -300,7 +303,9 @@ bool HalfCarFilter::update_speed(double speed_mps, double dt, const Input& u) {
   H(kV) = 1.0;
   H += dt * A_[mode_].row(kV);
   const double predicted = x_(kV) + dt * acceleration(kV, u);
-  return scalar_update(H, speed_mps - predicted, r_speed_);
+  const bool ok = scalar_update(H, speed_mps - predicted, r_speed_);
+  symmetric();
+  return ok;
 }
 
 bool HalfCarFilter::update_road(const LaserMount& m, double d, double map_m, double map_slope, double variance) {
@@ -315,7 +320,9 @@ bool HalfCarFilter::update_road(const LaserMount& m, double d, double map_m, dou
   H(kZ) = 1.0;
   H(kTheta) = dh_dtheta - map_slope * dx_dtheta;
   (void)map_slope;  // the distance through the slope: not modelled (see docs/kalman.md)
-  return scalar_update(H, map_m - p.height_m, variance);
+  const bool ok = scalar_update(H, map_m - p.height_m, variance);
+  symmetric();
+  return ok;
 }
 
 void HalfCarFilter::update_standing() {
@@ -323,6 +330,7 @@ void HalfCarFilter::update_standing() {
   Row H = Row::Zero();
   H(kV) = 1.0;
   scalar_update(H, -x_(kV), kStandingSigmaMps * kStandingSigmaMps);
+  symmetric();
 }
 
 }  // namespace roadprofile

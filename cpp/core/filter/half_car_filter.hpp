@@ -110,6 +110,7 @@ class HalfCarFilter {
 
  private:
   bool scalar_update(const Row& H, double innovation, double variance);
+  void symmetric();
   Eigen::Matrix<double, kInputs, 1> input_vector(const Input& u) const;
   int contact_mode(const Vec& x, const Input& u) const;
 
