@@ -72,6 +72,9 @@ class Estimator {
   // Mode kalman: the road points that are ready, oldest first (every laser sample gives one).
   bool next_point(ProfilePoint* out) { return kalman_ && kalman_->next_point(out); }
   bool deferred_output() const { return kalman_ != nullptr; }
+  // Mode kalman: the input has stopped or gone quiet; points that wait for other channels'
+  // messages are made with what there is (then come from next_point).
+  void flush() { if (kalman_) kalman_->flush(); }
 
   // Offline (two passes over a log): the first records what the speed filter sees into
   // `recorder`; the second reports positions (profile points, preview) from the smoothed

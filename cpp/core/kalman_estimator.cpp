@@ -180,9 +180,9 @@ void KalmanEstimator::advance() {
     const bool have = corners_at(imu.utime, &c);
     if (!have) {
       const bool may_come = last_corner_utime_ != INT64_MIN ? last_corner_utime_ < imu.utime : true;
-      if (may_come && newest_utime_ - imu.utime < window_us_) break;  // wait for them
+      if (may_come && newest_utime_ - imu.utime < window_us_ && !flushing_) break;  // wait for them
     }
-    if (!lasers_cover(imu.utime)) break;
+    if (!lasers_cover(imu.utime) && !flushing_) break;
     imu_.pop_front();
     step(imu, have ? &c : nullptr);
     fuse_lasers_at(imu.utime);
@@ -443,13 +443,21 @@ void KalmanEstimator::emit_lasers() {
       const LaserSample& s = q.front();
       const int64_t t = s.utime + static_cast<int64_t>(std::llround(config_.sensors.laser_time_offset_s * 1e6));
       // The first samples wait for the first GPS sample too (their position needs the speed).
-      const bool ready = covered != INT64_MIN && t <= covered && (have_speed_ || newest_utime_ - t > window_us_);
-      const bool waited_out = newest_utime_ - t > window_us_ + timeout_us_;
+      const bool ready = covered != INT64_MIN && t <= covered && (have_speed_ || newest_utime_ - t > window_us_ || flushing_);
+      const bool waited_out = newest_utime_ - t > window_us_ + timeout_us_ || flushing_;
       if (!ready && !waited_out) break;
       emit(s, !ready);
       q.pop_front();
     }
   }
+}
+
+void KalmanEstimator::flush() {
+  // No more input is coming for now (the stream ended or went quiet): what waits for other
+  // channels is processed with what there is.
+  flushing_ = true;
+  advance();
+  flushing_ = false;
 }
 
 bool KalmanEstimator::next_point(ProfilePoint* out) {

@@ -38,6 +38,8 @@ class KalmanEstimator {
   InputResult add_laser(const LaserSample& s);
   // The road points that are ready, oldest first.
   bool next_point(ProfilePoint* out);
+  // The input has stopped (end of a log) or gone quiet: process what waits for other channels.
+  void flush();
   void fill_preview(Preview* p) const;
 
   int32_t fault_flags(int64_t now_utime) const;
@@ -114,6 +116,7 @@ class KalmanEstimator {
   int64_t clock_reset_utime_ = INT64_MIN;
   int64_t gap_utime_ = INT64_MIN;
   bool have_speed_ = false;
+  bool flushing_ = false;
 };
 
 }  // namespace roadprofile

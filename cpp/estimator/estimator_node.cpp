@@ -85,11 +85,9 @@ void EstimatorNode::on_message(const std::string& channel, const void* data, int
     }
   }
   // Mode kalman: the road points the message made ready (any channel's message may).
-  while (est_.next_point(&point_)) {
-    encode_profile(point_, est_.config().lasers[static_cast<size_t>(point_.laser_index)].sensor_id, &buf_);
-    publish_(est_.config().estimator.profile_channel, buf_);
-    ++profiles_published_;
-  }
+  publish_ready_points();
+  message_since_clock_ = true;
+  flushed_ = false;
   // The preview runs on data time: every preview period of newest utime.
   const int64_t now = est_.newest_utime();
   if (now == INT64_MIN) return;
@@ -105,7 +103,28 @@ void EstimatorNode::on_message(const std::string& channel, const void* data, int
   }
 }
 
+void EstimatorNode::publish_ready_points() {
+  while (est_.next_point(&point_)) {
+    encode_profile(point_, est_.config().lasers[static_cast<size_t>(point_.laser_index)].sensor_id, &buf_);
+    publish_(est_.config().estimator.profile_channel, buf_);
+    ++profiles_published_;
+  }
+}
+
+void EstimatorNode::finish() {
+  est_.flush();
+  publish_ready_points();
+  flushed_ = true;
+}
+
 void EstimatorNode::on_clock(int64_t arrival_utime) {
+  if (message_since_clock_) {
+    last_message_arrival_ = arrival_utime;
+    message_since_clock_ = false;
+  } else if (!flushed_ && last_message_arrival_ != INT64_MIN &&
+             arrival_utime - last_message_arrival_ > static_cast<int64_t>(est_.config().estimator.reorder_window_s * 1e6)) {
+    finish();  // quiet for the reorder window: nothing will complete what waits
+  }
   // A log's timestamps are data too: an absurd one (found by fuzzing: -9.2e18) must not overflow
   // the status arithmetic. Such clock values are ignored.
   if (arrival_utime <= 0 || arrival_utime > (int64_t{1} << 62)) return;

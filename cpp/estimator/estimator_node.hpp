@@ -24,6 +24,8 @@ class EstimatorNode {
   // Called with the arrival clock (wall clock live, log timestamps in replay): publishes the
   // status when due.
   void on_clock(int64_t arrival_utime);
+  // The input has ended (end of a replayed log): publishes what still waits for other channels.
+  void finish();
   // The input channels to subscribe to.
   std::vector<std::string> input_channels() const;
   const std::vector<ChannelCounts>& counts() const { return counts_; }
@@ -36,6 +38,7 @@ class EstimatorNode {
   struct Route { Kind kind; size_t counts_index; int laser_index; int64_t period_us; };
   void count(const Route& r, InputResult result, int64_t utime);
   void publish_status(int64_t arrival_utime);
+  void publish_ready_points();
 
   Estimator est_;
   Publish publish_;
@@ -50,6 +53,10 @@ class EstimatorNode {
   int64_t last_status_utime_ = INT64_MIN;
   int64_t status_period_us_;
   int64_t profiles_published_ = 0;
+  // Arrival time of the newest message, and whether one came since the last clock tick: a
+  // stream quiet for the reorder window is flushed.
+  int64_t last_message_arrival_ = INT64_MIN;
+  bool message_since_clock_ = false, flushed_ = true;
 };
 
 }  // namespace roadprofile

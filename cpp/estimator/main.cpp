@@ -140,6 +140,7 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
       next_report += file_size / 10;
     }
   }
+  node.finish();
   const long end = good_end;
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (end < file_size) {

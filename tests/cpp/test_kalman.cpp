@@ -65,6 +65,8 @@ std::vector<Point> run(Estimator* est, const std::vector<test::DriveSample>& d, 
     else est->add_laser(s.lasers[static_cast<size_t>(e.channel - 3)], &unused);
     drain();
   }
+  est->flush();  // the end of the input: what waits for other channels comes out
+  drain();
   return out;
 }
 std::vector<Point> run_in_order(Estimator* est, const std::vector<test::DriveSample>& d) {
@@ -208,6 +210,7 @@ TEST(KalmanEstimator, ChannelsWithTheirOwnLatencyLoseNoSample) {
     return static_cast<int64_t>(std::min(0.150, lat(rng)) * 1e6);
   });
   const double rms_delayed = height_error_rms(pts, 15.0, &valid_delayed);
+  EXPECT_EQ(pts.size(), 2 * d.size());  // a point for every laser sample, the last ones too
   EXPECT_GE(valid_delayed, valid_in_order * 98 / 100);
   EXPECT_LT(rms_delayed, 1.2 * rms_in_order + 0.01e-3);
 }

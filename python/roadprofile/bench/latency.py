@@ -53,20 +53,25 @@ def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seconds", type=float, default=30.0, help="length of each run (default 30)")
     p.add_argument("--repeats", type=int, default=3, help="runs per configuration (default 3)")
+    p.add_argument("--mode", help="estimator mode (default: the config's)")
+    p.add_argument("--default-only", action="store_true", help="only the default configuration (pinned, filtered)")
     a = p.parse_args(argv)
+    mode = ["--mode", a.mode] if a.mode else []
     with tempfile.TemporaryDirectory() as tmp:
         log = os.path.join(tmp, "drive.lcmlog")
         subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", log, "--road", "iso-C",
                         "--road-length-m", "1000", "--speed-kph", "50", "--duration-s", str(a.seconds)], check=True)
         events = [(e.timestamp, e.channel, e.data) for e in lcm.EventLog(log, "r") if e.channel in SENSOR_CHANNELS]
-    configs = {"default": [], "unpinned": ["--cpu", "any"], "no_filter": ["--no-socket-filter"]}
+    configs = {"default": mode, "unpinned": mode + ["--cpu", "any"], "no_filter": mode + ["--no-socket-filter"]}
+    if a.default_only:
+        configs = {"default": mode}
     runs: dict = {k: [] for k in configs}
     for i in range(a.repeats):
         for k, args in configs.items():
             runs[k].append(measure(events, args))
             print(f"  live run {i + 1}/{a.repeats} {k}: CPU {runs[k][-1]['cpu_percent_of_one_core']:.2f} %", file=sys.stderr)
     out = {k: combine(v) for k, v in runs.items()}
-    res = dict(out["default"], unpinned=out["unpinned"], no_filter=out["no_filter"])
+    res = dict(out["default"], unpinned=out.get("unpinned"), no_filter=out.get("no_filter"))
     names = {"default": "default (one core)", "unpinned": "not pinned at all (--cpu any)",
              "no_filter": "without the kernel channel filter (--no-socket-filter)"}
     for k, r in out.items():
