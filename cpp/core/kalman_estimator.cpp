@@ -316,7 +316,10 @@ bool KalmanEstimator::fuse_speed(const SpeedSample& s) {
   Step& at = history_[j];
   filter_.set(at.x, at.P);
   at.have_speed = true;
-  at.speed_mps = s.speed_mps;
+  // A receiver's speed is a magnitude, max(0, v + noise): near zero its error is not zero-mean
+  // (standing, it reads 0.8 sigma on average). A reading within its noise of zero is the car
+  // standing.
+  at.speed_mps = s.speed_mps < config_.estimator.gps_speed_sigma_mps ? 0.0 : s.speed_mps;
   at.speed_dt_s = (s.utime - at.utime) * 1e-6;
   filter_.update_speed(at.speed_mps, at.speed_dt_s, at.u);
   at.x = filter_.x();
