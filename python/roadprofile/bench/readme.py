@@ -34,6 +34,8 @@ def blocks_from_results(results_md: str) -> dict:
         body = results_md.split(head, 1)[1]
         if next_title:
             body = body.split(f"## {next_title}\n", 1)[0]
+        # A section ends at the next one, whichever it is (run_all may add sections between).
+        body = ("\n" + body).split("\n## ", 1)[0]
         return body.strip()
 
     positions = "## Position references\n" in results_md
