@@ -60,7 +60,7 @@ sensors:
   laser_noise_m: 0.0001                   # laser distance noise, 1 sigma per sample (HF-500C)
 
 estimator:
-  mode: complementary                     # complementary (default) or paper
+  mode: complementary                     # complementary (default), paper, or kalman (experimental)
   reorder_window_s: 0.3                   # inputs older than newest-minus-this are dropped
   paper_integrator_cutoff_hz: 1.0         # beta of the paper's Int(s) = 1/(s + beta), eq. 7
   heave_highpass_wavelength_m: 500.0      # complementary mode: heave high-pass corner as a road

@@ -20,6 +20,9 @@ PassData extract_pass(const SystemConfig& config, const std::string& path, int l
 
   SystemConfig one = config;  // the estimator sees laser 1 only
   one.lasers = {config.lasers[static_cast<size_t>(laser1)]};
+  // The calibration passes use the complementary mode's smoothed travel and low-frequency pitch
+  // (mode kalman has no offline smoother yet), whatever mode the config runs the car with.
+  one.estimator.mode = EstimatorMode::kComplementary;
   // Calibration is offline: the position along the path comes from the speed smoothed over the
   // whole log. A speed error e scales every distance by (1 + e/v), which shifts laser 2's
   // footprints against laser 1's profile by (e/v) times the lasers' spacing, as a mount-position

@@ -278,6 +278,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (queue < 1) { std::cerr << "roadprofile-estimator: --queue must be positive\n"; return 2; }
+  if (offline && config.estimator.mode == EstimatorMode::kKalman) {
+    std::cerr << "roadprofile-estimator: --offline has no smoother in mode kalman yet (issue #21); use "
+                 "--mode complementary --offline, or mode kalman without --offline\n";
+    return 2;
+  }
   if (offline && replay_in.empty()) {
     std::cerr << "roadprofile-estimator: --offline needs --replay IN.lcmlog (live data has no future samples)\n";
     return 2;
