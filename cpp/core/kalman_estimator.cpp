@@ -511,7 +511,8 @@ int32_t KalmanEstimator::fault_flags(int64_t now) const {
   if (last_gps_utime_ == INT64_MIN || now - last_gps_utime_ > gps_timeout + window_us_) f |= faults::kNoSpeed;
   if (last_laser_ok_utime_ == INT64_MIN || now - last_laser_ok_utime_ > timeout_us_ + window_us_) f |= faults::kNoLaser;
   if (last_corner_used_utime_ == INT64_MIN || now - last_corner_used_utime_ > timeout_us_ + window_us_) f |= faults::kNoCornerAccel;
-  if (gap_utime_ != INT64_MIN && now - gap_utime_ < 1'000'000) f |= faults::kInertialGap;  // status only
+  // Status only (the outputs need no warm-up): the body's states restarted within 2 s.
+  if (gap_utime_ != INT64_MIN && now - gap_utime_ < 2'000'000) f |= faults::kInertialGap;
   if (clock_reset_utime_ != INT64_MIN && now - clock_reset_utime_ < 5'000'000) f |= faults::kClockReset;
   if (have_speed_ && filter_.x()(F::kV) < config_.estimator.min_speed_mps) f |= faults::kStopped;
   return f;

@@ -22,6 +22,8 @@ EstimatorNode::EstimatorNode(const SystemConfig& c, Publish publish)
   add(c.sensors.speed_channel, Kind::kSpeed, -1, static_cast<int64_t>(std::llround(1e6 / c.sensors.speed_rate_hz)));
   for (size_t i = 0; i < c.lasers.size(); ++i) add(c.lasers[i].channel, Kind::kLaser, static_cast<int>(i), sensor_period);
   counts_at_last_status_.assign(counts_.size(), 0);
+  count_at_clock_.assign(counts_.size(), 0);
+  channel_arrival_.assign(counts_.size(), INT64_MIN);
   buf_.reserve(4096);
 }
 
@@ -118,6 +120,12 @@ void EstimatorNode::finish() {
 }
 
 void EstimatorNode::on_clock(int64_t arrival_utime) {
+  for (size_t i = 0; i < counts_.size(); ++i) {
+    if (counts_[i].message_count != count_at_clock_[i]) {
+      count_at_clock_[i] = counts_[i].message_count;
+      channel_arrival_[i] = arrival_utime;
+    }
+  }
   if (message_since_clock_) {
     last_message_arrival_ = arrival_utime;
     message_since_clock_ = false;
@@ -152,6 +160,23 @@ void EstimatorNode::publish_status(int64_t arrival_utime) {
   int32_t f = est_.fault_flags(data_now);
   // Nothing arrived for a whole status period: the data clock stands still, so say it here.
   if (received == 0) f |= faults::kNoImu | faults::kNoSpeed | faults::kNoLaser;
+  // A channel that has been silent on the arrival clock for longer than it may be (its period,
+  // its latency, the sensor timeout) is missing, whatever its data time says.
+  const EstimatorParams& e = est_.config().estimator;
+  const SensorParams& sp = est_.config().sensors;
+  const int64_t timeout = static_cast<int64_t>(e.sensor_timeout_s * 1e6);
+  for (const auto& [ch, r] : routes_) {
+    const int64_t last = channel_arrival_[r.counts_index];
+    const int64_t allowed = timeout + r.period_us + (r.kind == Kind::kSpeed ? static_cast<int64_t>(
+                                                         (sp.speed_latency_s + 1.0 / sp.speed_rate_hz) * 1e6) : 0);
+    if (last == INT64_MIN || arrival_utime - last <= allowed) continue;
+    switch (r.kind) {
+      case Kind::kImu: f |= faults::kNoImu; break;
+      case Kind::kCorner: f |= faults::kNoCornerAccel; break;
+      case Kind::kSpeed: f |= faults::kNoSpeed; break;
+      case Kind::kLaser: f |= faults::kNoLaser; break;
+    }
+  }
   int8_t state = estimator_status_t::STATE_OK;
   if (counts_[0].last_utime == 0) state = estimator_status_t::STATE_STARTING;
   else if (f & ~faults::kStopped) state = estimator_status_t::STATE_DEGRADED;

@@ -56,6 +56,9 @@ class EstimatorNode {
   // Arrival time of the newest message, and whether one came since the last clock tick: a
   // stream quiet for the reorder window is flushed.
   int64_t last_message_arrival_ = INT64_MIN;
+  // Per input channel: its message count at the last clock tick and when it last grew (arrival
+  // clock): a channel silent on that clock is reported, whatever its data time says.
+  std::vector<int64_t> count_at_clock_, channel_arrival_;
   bool message_since_clock_ = false, flushed_ = true;
 };
 

@@ -66,7 +66,9 @@ class LiveProcesses:
         return p
 
     def estimator(self, bus_url):
-        return self.start([BUILD / "bin" / "roadprofile-estimator", "--quiet", "--lcm-url", bus_url])
+        # RP_TEST_MODE=kalman runs the live tests against another estimator mode (by hand).
+        mode = ["--mode", os.environ["RP_TEST_MODE"]] if os.environ.get("RP_TEST_MODE") else []
+        return self.start([BUILD / "bin" / "roadprofile-estimator", "--quiet", "--lcm-url", bus_url, *mode])
 
     def logger(self, bus_url, path):
         from roadprofile.lcm_util import real_lcm_binary

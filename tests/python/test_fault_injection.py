@@ -22,6 +22,13 @@ NORMAL_ERROR_MM = 1.5   # |height error| (20 m high-passed) bound once recovered
 SENSORS = ("IMU", "CORNER_ACCEL", "LASER_1", "LASER_2", "VEHICLE_SPEED", "SIM_TRUTH")
 
 
+@pytest.fixture(params=["complementary", "kalman"], autouse=True)
+def estimator_mode(request, monkeypatch):
+    """Every fault, in the default mode and in mode kalman (LiveProcesses.estimator reads it)."""
+    monkeypatch.setenv("RP_TEST_MODE", request.param)
+    return request.param
+
+
 @pytest.fixture(scope="module")
 def drive(sim_log):
     log = sim_log("faults_drive", "--road", "iso-B", "--road-start-m", "5", "--road-length-m", "300",
