@@ -15,9 +15,8 @@ from roadprofile.lcm_util import decode_any
 RATE = 2.0
 RECOVERY_S = 3.0        # data time after good data returns by which the error must be normal
 # A restart of the body filters in mid-drive (after an inertial gap) starts the body states from
-# rest while the body moves; the filters keep the sensors' offsets and settle in 2 s (invalid
-# meanwhile), so the stated recovery time after a restart is a little longer.
-RESTART_RECOVERY_S = 5.0
+# rest while the body moves: the error is back to normal within 2 s of good data (issue #21).
+RESTART_RECOVERY_S = 2.0
 NORMAL_ERROR_MM = 1.5   # |height error| (20 m high-passed) bound once recovered
 SENSORS = ("IMU", "CORNER_ACCEL", "LASER_1", "LASER_2", "VEHICLE_SPEED", "SIM_TRUTH")
 
