@@ -29,6 +29,8 @@ target_link_libraries(rp_config PUBLIC rp_core PRIVATE yaml-cpp)
 
 add_executable(rp-lcm-echo tools/lcm_echo.cpp)
 target_link_libraries(rp-lcm-echo PRIVATE roadprofile_lcmtypes lcm)
+add_executable(rp-log-copy tools/log_copy.cpp)  # the replay benchmark's floor
+target_link_libraries(rp-log-copy PRIVATE lcm)
 
 # Python bindings of the core, written into the roadprofile package.
 pybind11_add_module(_core python/bindings.cpp python/estimator_bindings.cpp)

@@ -38,18 +38,24 @@ def main(argv=None) -> dict:
                         "--road-length-m", str(seconds * 50 / 3.6 + 50), "--speed-kph", "50",
                         "--duration-s", str(seconds)], check=True)
         n = count_events(log)
-        rates = []
+        rates, floor = [], []
         for _ in range(a.runs):
+            # The floor, in the same run: a bare read-and-write copy of the same log.
+            t0 = time.perf_counter()
+            subprocess.run(["taskset", "-c", "0", binary("rp-log-copy"), log, out], check=True, env=lcm_env())
+            floor.append(n / (time.perf_counter() - t0))
             t0 = time.perf_counter()
             subprocess.run(["taskset", "-c", "0", binary("roadprofile-estimator"), "--quiet", *mode, "--replay", log,
                             "--output", out], check=True, env=lcm_env())
             rates.append(n / (time.perf_counter() - t0))
     r = np.array(rates)
     res = dict(messages=n, median_msgs_per_s=float(np.median(r)), min_msgs_per_s=float(r.min()),
-               max_msgs_per_s=float(r.max()), runs=a.runs, mode=a.mode or "config")
+               max_msgs_per_s=float(r.max()), runs=a.runs, mode=a.mode or "config",
+               floor_msgs_per_s=float(np.median(floor)), ratio_to_floor=float(np.median(r) / np.median(floor)))
     print(f"replay ({res['mode']} mode): {n} input messages ({seconds:.0f} s of driving), {a.runs} runs on one core: median "
           f"{res['median_msgs_per_s']:,.0f} msg/s (min {res['min_msgs_per_s']:,.0f}, max {res['max_msgs_per_s']:,.0f}); "
-          f"target >= 500,000")
+          f"target >= 500,000; {res['ratio_to_floor']:.2f} of a bare copy of the same log "
+          f"({res['floor_msgs_per_s']:,.0f} msg/s, rp-log-copy)")
     return res
 
 
