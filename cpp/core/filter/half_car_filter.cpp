@@ -8,8 +8,6 @@ namespace roadprofile {
 
 namespace {
 constexpr double g = kGravityMps2;
-// A standing car's speed (the zero-velocity update): what a parked car's speed can be.
-constexpr double kStandingSigmaMps = 0.005;
 }  // namespace
 
 HalfCarFilter::HalfCarFilter(const SystemConfig& c) : c_(c), model_(c.vehicle) {
@@ -216,7 +214,6 @@ double HalfCarFilter::acceleration(int row, const Input& u) const {
   return A_[mode_].row(row).dot(x_) + B_[mode_].row(row).dot(input_vector(u));
 }
 
-double HalfCarFilter::accel_x_mps2(const Input& u) const { return acceleration(kV, u); }
 
 bool HalfCarFilter::scalar_update(const Row& H, double innovation, double variance) {
   // P is kept in its lower triangle while updates go on (symmetric() makes it whole again).
@@ -323,14 +320,6 @@ bool HalfCarFilter::update_road(const LaserMount& m, double d, double map_m, dou
   const bool ok = scalar_update(H, map_m - p.height_m, variance);
   symmetric();
   return ok;
-}
-
-void HalfCarFilter::update_standing() {
-  innov_index_ = 7;
-  Row H = Row::Zero();
-  H(kV) = 1.0;
-  scalar_update(H, -x_(kV), kStandingSigmaMps * kStandingSigmaMps);
-  symmetric();
 }
 
 }  // namespace roadprofile

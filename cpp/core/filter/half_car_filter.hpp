@@ -92,8 +92,6 @@ class HalfCarFilter {
   // sees is zero, up to variance. It measures the heave and the pitch against the heave and
   // pitch of that moment (the lasers' baseline), and the distance on a sloped road.
   bool update_road(const LaserMount& mount, double distance_m, double map_m, double map_slope, double variance);
-  // Standing still: v = 0 (the zero-velocity update).
-  void update_standing();
 
   const Vec& x() const { return x_; }
   const Mat& P() const { return P_; }
@@ -106,7 +104,6 @@ class HalfCarFilter {
   // bodies front/rear, corner wheels front/rear), for diagnostics.
   const std::array<double, 7>& innovations() const { return innov_; }
   const std::array<double, 7>& innovation_sigmas() const { return innov_sigma_; }  // 0: both tyres on the road; +1 front, +2 rear airborne
-  double accel_x_mps2(const Input& u) const;  // a_x = f_x - b_x + g theta
 
  private:
   bool scalar_update(const Row& H, double innovation, double variance);
