@@ -37,6 +37,30 @@ class LiveBuffers:
             self.preview = m
 
 
+def _outside(ax, artists, check_x: bool) -> bool:
+    """Whether any of the artists' finite data leaves the axes' current limits."""
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    for a in artists:
+        x, y = (np.asarray(v, float) for v in a.get_data())
+        ok = np.isfinite(x) & np.isfinite(y)
+        if not ok.any():
+            continue
+        if y[ok].min() < y0 or y[ok].max() > y1:
+            return True
+        if check_x and (x[ok].min() < x0 or x[ok].max() > x1):
+            return True
+    return False
+
+
+def _pad(ax, fraction: float = 0.25):
+    """Widens the y limits by a fraction of their span, so that the data can move a little
+    before the figure must be drawn again."""
+    y0, y1 = ax.get_ylim()
+    span = max(y1 - y0, 1e-6)
+    ax.set_ylim(y0 - fraction * span, y1 + fraction * span)
+
+
 def run_live(args) -> int:
     import matplotlib
     import os
@@ -63,6 +87,7 @@ def run_live(args) -> int:
     lines: dict[str, tuple] = {}
     t0 = time.monotonic()
     last = 0.0
+    background = None  # the figure without its lines, while the axes' limits hold
     try:
         while args.duration_s is None or time.monotonic() - t0 < args.duration_s:
             lc.handle_timeout(10)
@@ -70,7 +95,10 @@ def run_live(args) -> int:
             if now - last < 1.0 / 15.0:  # redraw at 15 Hz
                 continue
             last = now
-            # Update persistent lines (a full redraw of the axes is too slow for 10 Hz).
+            # Update persistent lines; the whole figure is drawn again only when the axes' limits
+            # must change (a full draw takes about 100 ms: too slow for 10 Hz), otherwise just the
+            # lines over the saved background (blitting).
+            full = background is None
             for sid, q in sorted(buf.profile.items()):
                 if not q:
                     continue
@@ -79,23 +107,37 @@ def run_live(args) -> int:
                     comp, = ax1.plot([], [], lw=1.3, label=f"{sid} compensated")
                     lines[sid] = (raw, comp)
                     ax1.legend(loc="upper left", fontsize=8)
+                    full = True
                 a = np.array(q)
                 t = (a[:, 0] - a[-1, 0]) / 1e6
                 lines[sid][0].set_data(t, 1e3 * a[:, 1])
                 lines[sid][1].set_data(t, 1e3 * a[:, 2])
-            ax1.relim()
-            ax1.autoscale_view(scalex=False)
+            full |= _outside(ax1, [l for pair in lines.values() for l in pair], check_x=False)
             if buf.preview is not None and buf.preview.num_points:
                 p = buf.preview
                 x = np.arange(p.num_points) * p.spacing_m
                 h = np.where(np.array(p.valid, bool), np.array(p.height_m), np.nan)
                 preview_line.set_data(x, 1e3 * h)
-                ax2.relim()
-                ax2.autoscale_view()
-            buf.frames += 1
-            if headless:
+                full |= _outside(ax2, [preview_line], check_x=True)
+            animated = [l for pair in lines.values() for l in pair] + [preview_line]
+            if full:
+                for ax in (ax1, ax2):
+                    ax.relim()
+                    ax.autoscale_view(scalex=ax is ax2)
+                    _pad(ax)
+                for l in animated:
+                    l.set_visible(False)
                 fig.canvas.draw()
-            else:
+                background = fig.canvas.copy_from_bbox(fig.bbox)
+                for l in animated:
+                    l.set_visible(True)
+            fig.canvas.restore_region(background)
+            for l in animated:
+                l.axes.draw_artist(l)
+            fig.canvas.blit(fig.bbox)
+            buf.frames += 1
+            if not headless:
+                fig.canvas.flush_events()
                 plt.pause(0.001)
     except KeyboardInterrupt:
         pass
