@@ -17,6 +17,7 @@ add_library(rp_core STATIC
   core/corner_resampler.cpp
   core/preview_map.cpp
   core/filter/half_car_filter.cpp
+  core/filter/rts_smoother.cpp
   core/kalman_estimator.cpp
   core/estimator.cpp
 )

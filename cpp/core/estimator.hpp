@@ -75,6 +75,11 @@ class Estimator {
   // Mode kalman: the input has stopped or gone quiet; points that wait for other channels'
   // messages are made with what there is (then come from next_point).
   void flush() { if (kalman_) kalman_->flush(); }
+  // The input has ended: flush(), and mode kalman offline smooths what is left.
+  void finish() { if (kalman_) kalman_->finish(); }
+  // Mode kalman offline: the road points from the filter's RTS smoother, each smoothed with at
+  // least lag_s of later data (KalmanEstimator::smooth_offline). Before the first input.
+  void smooth_offline(double lag_s) { if (kalman_) kalman_->smooth_offline(lag_s); }
 
   // Offline (two passes over a log): the first records what the speed filter sees into
   // `recorder`; the second reports positions (profile points, preview) from the smoothed

@@ -55,6 +55,9 @@ void KalmanEstimator::restart(int64_t utime) {
   // The clock went back for good: start over on the new clock, keeping what the filter knows of
   // the speed, the distance and the sensors (the car did not stop because its clock did).
   while (!out_.empty() && out_.back().utime > utime) out_.pop_back();
+  if (pending_)
+    while (!pending_->empty() && pending_->back().point.utime > utime) pending_->pop_back();
+  retire_history();
   imu_.clear();
   corners_.clear();
   speeds_.clear();
@@ -259,6 +262,7 @@ void KalmanEstimator::step(const ImuSample& imu, const CornerAccelSample* corner
       filter_.restart_body(std::min(d * 1e-6, 10.0));
       map_.clear();
       road_front_m_ = road_rear_m_ = 0.0;
+      retire_history();
       history_.clear();
       gap_utime_ = imu.utime;
     } else {
@@ -284,8 +288,12 @@ void KalmanEstimator::step(const ImuSample& imu, const CornerAccelSample* corner
   }
   const F::Vec x_before = filter_.x();
   const F::Mat P_before = filter_.P();
+  if (smoother_ && history_.full()) retire(history_.front());
+  Step& st = history_.push_back();
   // The first step is the filter's starting instant: nothing to predict over.
+  st.chain_start = first || history_.size() == 1;
   if (!first) filter_.predict(dt, u0, u);
+  record_prior(&st);
   filter_.update_inertial(u, m);
   if (!filter_.x().allFinite() || !filter_.P().allFinite()) {
     // Cannot happen with finite inputs; if it ever does, start the body over rather than
@@ -294,8 +302,8 @@ void KalmanEstimator::step(const ImuSample& imu, const CornerAccelSample* corner
     filter_.restart_body(0.0);
     map_.clear();
     gap_utime_ = imu.utime;
+    st.chain_start = true;
   }
-  Step& st = history_.push_back();
   st.utime = imu.utime;
   st.dt_s = dt;
   st.u0 = u0;
@@ -328,6 +336,7 @@ bool KalmanEstimator::fuse_speed(const SpeedSample& s) {
   for (size_t k = j + 1; k < history_.size(); ++k) {
     Step& st = history_[k];
     filter_.predict(st.dt_s, st.u0, st.u);
+    record_prior(&st);
     filter_.update_inertial(st.u, st.m);
     if (st.have_speed) filter_.update_speed(st.speed_mps, st.speed_dt_s, st.u);
     for (int r = 0; r < st.num_roads; ++r) {
@@ -371,7 +380,15 @@ bool KalmanEstimator::valid_state(double speed_var, double speed_mps) const {
 }
 
 void KalmanEstimator::emit(const LaserSample& s, bool inertial_missing) {
-  ProfilePoint& p = out_.push_back();
+  // Offline, the point waits for the smoother; the causal one still makes the road map.
+  Pending* q = nullptr;
+  if (pending_) {
+    q = &pending_->push_back();
+    q->smoothable = false;
+    q->range_m = s.distance_m;
+    q->t = s.utime + static_cast<int64_t>(std::llround(config_.sensors.laser_time_offset_s * 1e6));
+  }
+  ProfilePoint& p = q ? q->point : out_.push_back();
   p = ProfilePoint{};
   p.utime = s.utime;
   p.laser_index = s.laser_index;
@@ -392,6 +409,7 @@ void KalmanEstimator::emit(const LaserSample& s, bool inertial_missing) {
   p.height_m = r.height_m;
   p.distance_m = x(F::kS) + r.footprint_ahead_of_axle_m;
   p.valid = valid_state(speed_var, x(F::kV)) && std::isfinite(p.height_m) && std::isfinite(p.distance_m);
+  if (q) q->smoothable = true;
   if (p.valid) {
     if (!remeasures_[li]) learn_roughness(p.distance_m, p.height_m);
     map_.add(s.laser_index, p.distance_m, p.height_m);
@@ -461,6 +479,106 @@ void KalmanEstimator::flush() {
   flushing_ = true;
   advance();
   flushing_ = false;
+}
+
+void KalmanEstimator::finish() {
+  flush();
+  if (!smoother_) return;
+  retire_history();
+  history_.clear();
+  release_smoothed(true);
+}
+
+void KalmanEstimator::smooth_offline(double lag_s) {
+  const double rate = config_.sensors.rate_hz;
+  const size_t lag_steps = samples_in(lag_s, rate);
+  smoother_ = std::make_unique<RtsSmoother>(2 * lag_steps);
+  // A point waits for the history to let its step go, then for up to two lags; a batch
+  // releases up to one lag's points at once. Twice that, for lasers faster than the IMU.
+  const size_t points = 2 * samples_in(2.0 * lag_s + kMinHistoryS + 4.0 * config_.estimator.reorder_window_s, rate) *
+                        config_.lasers.size();
+  pending_ = std::make_unique<RingBuffer<Pending>>(points);
+  out_ = RingBuffer<ProfilePoint>(points);
+}
+
+void KalmanEstimator::record_prior(Step* st) const {
+  if (!smoother_) return;
+  st->x_prior = filter_.x();
+  st->P_prior = filter_.P();
+  st->transition = filter_.transition();
+}
+
+void KalmanEstimator::retire(const Step& st) {
+  // A step leaves the history: no GPS sample can change it any more. It is final for the
+  // smoother.
+  if (smoother_->full()) release_smoothed(false);
+  RtsSmoother::Step& r = smoother_->push();
+  r.utime = st.utime;
+  r.chain_start = st.chain_start;
+  r.x_prior = st.x_prior;
+  r.P_prior = st.P_prior;
+  r.transition = st.transition;
+  r.x_post = st.x;
+  r.P_post = st.P;
+}
+
+void KalmanEstimator::retire_history() {
+  if (!smoother_) return;
+  for (size_t k = 0; k < history_.size(); ++k) retire(history_[k]);
+  history_.clear();
+}
+
+bool KalmanEstimator::smoothed_state_at(int64_t t, F::Vec* x, double* speed_var) const {
+  const RtsSmoother& sm = *smoother_;
+  if (sm.empty() || t < sm[0].utime || t > sm[sm.size() - 1].utime) return false;
+  size_t lo = 0, hi = sm.size() - 1;  // sm[lo].utime <= t <= sm[hi].utime
+  while (hi - lo > 1) {
+    const size_t mid = (lo + hi) / 2;
+    (sm[mid].utime <= t ? lo : hi) = mid;
+  }
+  const RtsSmoother::Step& a = sm[lo];
+  if (a.utime == t || lo == hi) {
+    *x = a.xs;
+    *speed_var = a.speed_var;
+    return true;
+  }
+  const RtsSmoother::Step& b = sm[hi];
+  if (b.chain_start) return false;  // a restart in between: the causal point stands
+  const double f = static_cast<double>(t - a.utime) / static_cast<double>(b.utime - a.utime);
+  *x = a.xs + f * (b.xs - a.xs);
+  *speed_var = std::max(a.speed_var, b.speed_var);
+  return true;
+}
+
+void KalmanEstimator::release_smoothed(bool all) {
+  // The backward pass over the buffer; the points up to its final steps are done.
+  RtsSmoother& sm = *smoother_;
+  sm.smooth();
+  const size_t lag_steps = sm.capacity() / 2;
+  const size_t final_steps = all ? sm.size() : (sm.size() > lag_steps ? sm.size() - lag_steps : 0);
+  const int64_t horizon = final_steps > 0 ? sm[final_steps - 1].utime : INT64_MIN;
+  while (!pending_->empty()) {
+    Pending& q = pending_->front();
+    if (!all && q.t > horizon) break;
+    ProfilePoint& p = out_.push_back();
+    p = q.point;
+    F::Vec x;
+    double speed_var = 0.0;
+    if (q.smoothable && smoothed_state_at(q.t, &x, &speed_var)) {
+      const LaserMount& m = mounts_[static_cast<size_t>(p.laser_index)];
+      const RoadPoint r = road_point_exact(m, config_.vehicle.cg_height_m, config_.vehicle.cg_to_front_axle_m,
+                                           q.range_m, x(F::kZ), x(F::kTheta));
+      p.body_heave_m = x(F::kZ);
+      p.body_pitch_rad = x(F::kTheta);
+      p.height_m = r.height_m;
+      p.distance_m = x(F::kS) + r.footprint_ahead_of_axle_m;
+      p.valid = valid_state(speed_var, x(F::kV)) && std::isfinite(p.height_m) && std::isfinite(p.distance_m);
+    }
+    pending_->pop_front();
+  }
+  // Keep the newest final step: the points between it and the next are interpolated next time.
+  const size_t drop = all ? sm.size() : (final_steps > 0 ? final_steps - 1 : 0);
+  for (size_t k = 0; k < drop; ++k) sm.pop_front();
 }
 
 bool KalmanEstimator::next_point(ProfilePoint* out) {

@@ -13,11 +13,13 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/beam_geometry.hpp"
 #include "core/body_history.hpp"
 #include "core/filter/half_car_filter.hpp"
+#include "core/filter/rts_smoother.hpp"
 #include "core/fusion/ring_buffer.hpp"
 #include "core/params.hpp"
 #include "core/preview_map.hpp"
@@ -38,8 +40,15 @@ class KalmanEstimator {
   InputResult add_laser(const LaserSample& s);
   // The road points that are ready, oldest first.
   bool next_point(ProfilePoint* out);
-  // The input has stopped (end of a log) or gone quiet: process what waits for other channels.
+  // The input has gone quiet: process what waits for other channels.
   void flush();
+  // The input has ended (the end of a log): flush(), and offline smooth what is left.
+  void finish();
+  // Offline (--offline): every road point from the Rauch-Tung-Striebel smoother of the same
+  // filter (filter/rts_smoother.hpp), smoothed with at least lag_s of later data (all of it in
+  // a drive shorter than twice that). The points come lag_s to 2 lag_s late. Memory: about
+  // 2.4 MB per lag second. Call before the first input.
+  void smooth_offline(double lag_s);
   void fill_preview(Preview* p) const;
 
   int32_t fault_flags(int64_t now_utime) const;
@@ -64,7 +73,24 @@ class KalmanEstimator {
     int num_roads = 0;
     HalfCarFilter::Vec x;
     HalfCarFilter::Mat P;
+    // For the offline smoother: the prediction this step started from, and its transition.
+    bool chain_start = false;
+    HalfCarFilter::Vec x_prior;
+    HalfCarFilter::Mat P_prior;
+    HalfCarFilter::MovingMat transition;
   };
+  // A road point waiting for the smoother: the causal point, and what it is computed from.
+  struct Pending {
+    ProfilePoint point;
+    int64_t t = 0;          // the laser's instant on the inertial clock
+    double range_m = 0.0;   // its reading
+    bool smoothable = false;
+  };
+  void record_prior(Step* st) const;
+  void retire(const Step& st);
+  void retire_history();
+  void release_smoothed(bool all);
+  bool smoothed_state_at(int64_t t, HalfCarFilter::Vec* x, double* speed_var) const;
   void advance();
   void step(const ImuSample& imu, const CornerAccelSample* corner);
   bool corners_at(int64_t utime, CornerAccelSample* out) const;
@@ -96,6 +122,8 @@ class KalmanEstimator {
   RingBuffer<SpeedSample> speeds_;
   std::vector<RingBuffer<LaserSample>> lasers_;
   RingBuffer<ProfilePoint> out_;
+  std::unique_ptr<RtsSmoother> smoother_;  // offline only
+  std::unique_ptr<RingBuffer<Pending>> pending_;
   RingBuffer<Step> history_;
   PreviewMap map_;
   double road_front_m_ = 0.0, road_rear_m_ = 0.0;

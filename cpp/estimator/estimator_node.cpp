@@ -114,6 +114,12 @@ void EstimatorNode::publish_ready_points() {
 }
 
 void EstimatorNode::finish() {
+  est_.finish();
+  publish_ready_points();
+  flushed_ = true;
+}
+
+void EstimatorNode::flush_quiet() {
   est_.flush();
   publish_ready_points();
   flushed_ = true;
@@ -131,7 +137,7 @@ void EstimatorNode::on_clock(int64_t arrival_utime) {
     message_since_clock_ = false;
   } else if (!flushed_ && last_message_arrival_ != INT64_MIN &&
              arrival_utime - last_message_arrival_ > static_cast<int64_t>(est_.config().estimator.reorder_window_s * 1e6)) {
-    finish();  // quiet for the reorder window: nothing will complete what waits
+    flush_quiet();  // quiet for the reorder window: nothing will complete what waits
   }
   // A log's timestamps are data too: an absurd one (found by fuzzing: -9.2e18) must not overflow
   // the status arithmetic. Such clock values are ignored.

@@ -39,6 +39,7 @@ class EstimatorNode {
   void count(const Route& r, InputResult result, int64_t utime);
   void publish_status(int64_t arrival_utime);
   void publish_ready_points();
+  void flush_quiet();
 
   Estimator est_;
   Publish publish_;

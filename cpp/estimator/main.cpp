@@ -50,10 +50,15 @@ options:
                        channels; our own outputs and other traffic are dropped before queueing)
   --replay IN.lcmlog   replay this log instead of running live
   --output OUT.lcmlog  where replay writes (required with --replay; never the input)
-  --offline            with --replay: post-processing that may use future samples. Reads the log
-                       twice: speed and distance come from a smoother over the whole log (every
-                       GPS sample before and after each instant) instead of the causal filter.
-                       Keeps ~100 bytes per IMU sample in memory (70 MB per hour of log).
+  --offline            with --replay: post-processing that may use future samples.
+                       Mode kalman: every road point (height and position) from the Rauch-Tung-
+                       Striebel smoother of the filter, each with at least --offline-lag-s of
+                       later data (all of it in a drive under twice that); memory about 2.4 MB
+                       per second of lag (50 MB by default) whatever the log's length.
+                       Mode complementary: reads the log twice; speed and distance come from a
+                       smoother over the whole log, heights stay causal (70 MB per hour of log).
+  --offline-lag-s S    mode kalman --offline: the least later data each point is smoothed with
+                       (default 20 s)
   --quiet              no progress or summary on stderr
   --help               this text
 )";
@@ -85,7 +90,7 @@ bool same_file(const std::string& a, const std::string& b) {
 }
 
 int replay(const SystemConfig& config, const std::string& in_path, const std::string& out_path, bool offline,
-           bool quiet) {
+           double lag_s, bool quiet) {
   if (out_path.empty()) { std::cerr << "roadprofile-estimator: --replay needs --output OUT.lcmlog\n"; return 2; }
   if (in_path == out_path || same_file(in_path, out_path)) {
     std::cerr << "roadprofile-estimator: --output must not be the input log (it would be overwritten)\n";
@@ -102,7 +107,8 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
   if (!out.good()) { std::cerr << "roadprofile-estimator: cannot write " << out_path << "\n"; return 2; }
 
   TravelTrack track;
-  if (offline) {
+  const bool kalman = config.estimator.mode == EstimatorMode::kKalman;
+  if (offline && !kalman) {
     if (!quiet) std::fprintf(stderr, "roadprofile-estimator: offline pass 1 of 2: smoothing speed over %s\n", in_path.c_str());
     try {
       track = smoothed_travel(config, in_path);
@@ -124,7 +130,8 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
     out.writeEvent(&oev);
     ++n_out;
   });
-  if (offline) node.estimator().use_travel(&track);
+  if (offline && kalman) node.estimator().smooth_offline(lag_s);
+  if (offline && !kalman) node.estimator().use_travel(&track);
   const auto t0 = std::chrono::steady_clock::now();
   long next_report = file_size / 10;
   long good_end = 0;  // where the last complete event ended
@@ -239,6 +246,8 @@ int main(int argc, char** argv) {
   std::string config_path, mode, url, replay_in, replay_out;
   int queue = 2000, cpu = kStartCore;
   bool quiet = false, offline = false, socket_filter = true;
+  double lag_s = 20.0;  // mode kalman offline: each point smoothed with at least this much later data
+  std::string lag_text;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&](const char* name) -> std::string {
@@ -263,6 +272,7 @@ int main(int argc, char** argv) {
     else if (a == "--output") replay_out = value("--output");
     else if (a == "--quiet") quiet = true;
     else if (a == "--offline") offline = true;
+    else if (a == "--offline-lag-s") lag_text = value("--offline-lag-s");
     else if (a == "--no-socket-filter") socket_filter = false;
     else { std::cerr << "roadprofile-estimator: unknown option " << a << "\n" << kUsage; return 2; }
   }
@@ -278,15 +288,18 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (queue < 1) { std::cerr << "roadprofile-estimator: --queue must be positive\n"; return 2; }
-  if (offline && config.estimator.mode == EstimatorMode::kKalman) {
-    std::cerr << "roadprofile-estimator: --offline has no smoother in mode kalman yet (issue #21); use "
-                 "--mode complementary --offline, or mode kalman without --offline\n";
-    return 2;
+  if (!lag_text.empty()) {
+    char* end = nullptr;
+    lag_s = std::strtod(lag_text.c_str(), &end);
+    if (*end || !(lag_s >= 0.5 && lag_s <= 600.0)) {
+      std::cerr << "roadprofile-estimator: --offline-lag-s needs seconds from 0.5 to 600, got '" << lag_text << "'\n";
+      return 2;
+    }
   }
   if (offline && replay_in.empty()) {
     std::cerr << "roadprofile-estimator: --offline needs --replay IN.lcmlog (live data has no future samples)\n";
     return 2;
   }
-  if (!replay_in.empty()) return replay(config, replay_in, replay_out, offline, quiet);
+  if (!replay_in.empty()) return replay(config, replay_in, replay_out, offline, lag_s, quiet);
   return live(config, url.empty() ? config.estimator.lcm_url : url, queue, cpu, socket_filter, quiet);
 }

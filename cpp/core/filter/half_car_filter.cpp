@@ -167,11 +167,13 @@ void HalfCarFilter::predict(double dt, const Input& u0, const Input& u1) {
   const InputMatrix* road_gamma = &d->gamma0;
   if (contact_mode(x_, u1) == mode_) {
     propagate_covariance(d->phi, d->q);
+    transition_ = d->phi.topLeftCorner<kMoving, kMoving>();
   } else {
     // A tyre leaves or meets the road within the step: sub-steps, each in its own mode (the
     // plant's discretisation, coarser).
     x_ = x0;
     const Eigen::Matrix<double, kInputs, 1> w = (v1 - v0) / kSubsteps;
+    transition_.setIdentity();
     for (int k = 0; k < kSubsteps; ++k) {
       const Eigen::Matrix<double, kInputs, 1> a = v0 + w * k;
       Input uk = u0;
@@ -180,6 +182,7 @@ void HalfCarFilter::predict(double dt, const Input& u0, const Input& u1) {
       const Discrete& ds = discrete(dt, mode_, kSubsteps);
       x_ = ds.phi * x_ + ds.gamma0 * a + ds.gamma1 * w;
       propagate_covariance(ds.phi, ds.q);
+      transition_ = ds.phi.topLeftCorner<kMoving, kMoving>() * transition_;
     }
     mode_ = contact_mode(x_, u1);
   }

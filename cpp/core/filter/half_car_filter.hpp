@@ -48,6 +48,7 @@ class HalfCarFilter {
   using Row = Eigen::Matrix<double, 1, N>;
   enum State { kZ = 0, kTheta, kZf, kZr, kDz, kDtheta, kDzf, kDzr, kV, kS, kBx, kBg, kBz, kBcf, kBcr, kBwf, kBwr };
   static constexpr int kMoving = kBg;  // the states with dynamics; the offsets after them hold
+  using MovingMat = Eigen::Matrix<double, kMoving, kMoving>;
 
   // What drives the model at one instant; over a step it goes linearly from the inputs at its
   // start to those at its end (a first-order hold, as the plant integrates it).
@@ -100,6 +101,9 @@ class HalfCarFilter {
   // The model's accelerations for the current state and input: rows kDz..kDzr of A x + B u.
   double acceleration(int row, const Input& u) const;
   int contact() const { return mode_; }
+  // The last predict's state transition on the states with dynamics (the identity on the
+  // offsets), its sub-steps' product when it had them: what a smoother needs of the step.
+  const MovingMat& transition() const { return transition_; }
   // The last inertial update's innovations and their predicted 1-sigma (gyro, IMU z, corner
   // bodies front/rear, corner wheels front/rear), for diagnostics.
   const std::array<double, 7>& innovations() const { return innov_; }
@@ -133,6 +137,7 @@ class HalfCarFilter {
   double gate_sigma_ = 5.0;
   std::array<double, 7> innov_{}, innov_sigma_{};
   int innov_index_ = 0;
+  MovingMat transition_ = MovingMat::Identity();
   Vec x_;
   Mat P_;
 };

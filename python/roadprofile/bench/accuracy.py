@@ -85,10 +85,11 @@ SCENARIOS = {
     "ideal bump 30 km/h": (["--road", "bump", "--speed-kph", "30", "--ideal"], BUMP, dict(rms_mm=0.1, after_bump_rms_mm=0.1, level_after_bump_mm=0.1)),
     "ideal ISO C 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal"], None, dict(rms_mm=0.1, rms_91m_mm=0.1)),
 }
-MODES = ("paper", "complementary", "offline", "kalman")
+MODES = ("paper", "complementary", "offline", "kalman", "kalman-offline")
 # How each mode is run: the estimator's flags.
 MODE_FLAGS = {"paper": ["--mode", "paper"], "complementary": ["--mode", "complementary"],
-              "offline": ["--mode", "complementary", "--offline"], "kalman": ["--mode", "kalman"]}
+              "offline": ["--mode", "complementary", "--offline"], "kalman": ["--mode", "kalman"],
+              "kalman-offline": ["--mode", "kalman", "--offline"]}
 METRICS = ("rms_mm", "after_bump_rms_mm", "bump_height_error_mm", "position_drift_10m_cm", "rms_91m_mm",
            "level_after_bump_mm")
 
