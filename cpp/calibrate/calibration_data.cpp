@@ -20,8 +20,9 @@ PassData extract_pass(const SystemConfig& config, const std::string& path, int l
 
   SystemConfig one = config;  // the estimator sees laser 1 only
   one.lasers = {config.lasers[static_cast<size_t>(laser1)]};
-  // The calibration passes use the complementary mode's smoothed travel and low-frequency pitch
-  // (mode kalman has no offline smoother yet), whatever mode the config runs the car with.
+  // The calibration passes use the complementary mode's smoothed travel and low-frequency pitch,
+  // whatever mode the config runs the car with (they are built on its internals; moving them to
+  // mode kalman's offline smoother is open work, docs/kalman.md).
   one.estimator.mode = EstimatorMode::kComplementary;
   // Calibration is offline: the position along the path comes from the speed smoothed over the
   // whole log. A speed error e scales every distance by (1 + e/v), which shifts laser 2's

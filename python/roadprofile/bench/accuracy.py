@@ -85,6 +85,8 @@ SCENARIOS = {
     "ideal bump 30 km/h": (["--road", "bump", "--speed-kph", "30", "--ideal"], BUMP, dict(rms_mm=0.1, after_bump_rms_mm=0.1, level_after_bump_mm=0.1)),
     "ideal ISO C 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal"], None, dict(rms_mm=0.1, rms_91m_mm=0.1)),
 }
+# Mode kalman --offline (the smoother) against the kalman targets, with the issue's own where it has one.
+OFFLINE_TARGETS = {"ISO C 500 m 50 km/h": dict(rms_91m_mm=0.5)}
 MODES = ("paper", "complementary", "offline", "kalman", "kalman-offline")
 # How each mode is run: the estimator's flags.
 MODE_FLAGS = {"paper": ["--mode", "paper"], "complementary": ["--mode", "complementary"],
@@ -210,8 +212,10 @@ def format_table(table: dict, seeds: int) -> str:
                     continue
                 med, worst = row[metric]
                 t = target.get(metric)
+                if mode == "kalman-offline":
+                    t = OFFLINE_TARGETS.get(name, {}).get(metric, t)
                 mark = ""
-                if mode in ("complementary", "kalman") and t is not None:
+                if mode in ("complementary", "kalman", "kalman-offline") and t is not None:
                     mark = " ✓" if (med <= t and worst <= 2 * t) else " ✗"
                 if mode == "offline" and metric in modes.get("complementary", {}):
                     # At least as accurate as the default mode (at the printed resolution)?
@@ -220,8 +224,9 @@ def format_table(table: dict, seeds: int) -> str:
                 cells.append(f"{med:.2f} ({worst:.2f}){mark}")
             lines.append(f"| {name} | {mode} | " + " | ".join(cells) + " |")
     lines.append("")
-    lines.append("✓/✗: modes complementary and kalman against the issues' targets (median <= target, no seed worse than twice it); "
-                 "for offline: better (✓), the same (=) or worse (✗) than the default mode's median.")
+    lines.append("✓/✗: modes complementary, kalman and kalman-offline against the issues' targets (median <= target, "
+                 "no seed worse than twice it); for offline (complementary --offline): better (✓), the same (=) or worse (✗) "
+                 "than the default mode's median.")
     return "\n".join(lines)
 
 
