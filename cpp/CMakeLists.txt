@@ -25,7 +25,7 @@ target_include_directories(rp_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rp_core PUBLIC Eigen3::Eigen)
 
 # YAML configuration loader (strict keys).
-add_library(rp_config STATIC config/config_loader.cpp)
+add_library(rp_config STATIC config/config_loader.cpp config/yaml_edit.cpp)
 target_link_libraries(rp_config PUBLIC rp_core PRIVATE yaml-cpp)
 
 add_executable(rp-lcm-echo tools/lcm_echo.cpp)
@@ -50,7 +50,7 @@ set_target_properties(_plant PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_SOURC
 
 # The in-car estimator process (LCM I/O around the core).
 add_library(rp_estimator_node STATIC estimator/message_codec.cpp estimator/estimator_node.cpp estimator/offline_travel.cpp
-            estimator/channel_socket_filter.cpp estimator/log_file_check.cpp)
+            estimator/channel_socket_filter.cpp estimator/log_file_check.cpp estimator/output_file.cpp)
 target_link_libraries(rp_estimator_node PUBLIC rp_core roadprofile_lcmtypes lcm)
 add_executable(roadprofile-estimator estimator/main.cpp)
 target_link_libraries(roadprofile-estimator PRIVATE rp_estimator_node rp_config lcm)
@@ -58,7 +58,7 @@ target_compile_definitions(roadprofile-estimator PRIVATE RP_SOURCE_DIR="${PROJEC
 
 # Calibration of laser geometry (Ceres, OpenCV for the coarse alignment).
 add_library(rp_calibrate STATIC calibrate/calibration_data.cpp calibrate/calibrator.cpp)
-target_link_libraries(rp_calibrate PUBLIC rp_core rp_estimator_node Ceres::ceres OpenCV::core_imgproc lcm)
+target_link_libraries(rp_calibrate PUBLIC rp_core rp_config rp_estimator_node Ceres::ceres OpenCV::core_imgproc lcm)
 add_executable(roadprofile-calibrate calibrate/main.cpp)
 target_link_libraries(roadprofile-calibrate PRIVATE rp_calibrate rp_config)
 target_compile_definitions(roadprofile-calibrate PRIVATE RP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

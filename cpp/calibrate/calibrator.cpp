@@ -1,5 +1,8 @@
 #include "calibrate/calibrator.hpp"
 
+#include "config/config_loader.hpp"
+#include "config/yaml_edit.hpp"
+
 #include <opencv2/imgproc.hpp>
 #include <unsupported/Eigen/Splines>
 
@@ -387,6 +390,36 @@ SystemConfig calibrated_config(const SystemConfig& config, int laser2, const Cal
   l.mount_height_sigma_m = std::max(1e-5, r.sigma[2]);
   if (r.time_offset_solved) c.sensors.laser_time_offset_s = r.solved[3];
   return c;
+}
+
+std::string calibrated_config_text(const std::string& source, const SystemConfig& calibrated, int laser2,
+                                   bool time_offset_solved) {
+  auto num = [](double v) {
+    char b[40];
+    std::snprintf(b, sizeof b, "%.8g", v);
+    return std::string(b);
+  };
+  const LaserParams& l = calibrated.lasers[static_cast<size_t>(laser2)];
+  std::string t = source;
+  t = set_yaml_value(t, "lasers", l.sensor_id, "beam_angle_from_vertical_deg", num(l.beam_angle_from_vertical_deg));
+  t = set_yaml_value(t, "lasers", l.sensor_id, "ahead_of_front_axle_m", num(l.ahead_of_front_axle_m));
+  t = set_yaml_value(t, "lasers", l.sensor_id, "mount_height_m", num(l.mount_height_m));
+  // The values' 1-sigma is now the calibration's (the prior of a later calibration).
+  t = set_yaml_value(t, "lasers", l.sensor_id, "beam_angle_sigma_deg", num(l.beam_angle_sigma_deg));
+  t = set_yaml_value(t, "lasers", l.sensor_id, "ahead_of_front_axle_sigma_m", num(l.ahead_of_front_axle_sigma_m));
+  t = set_yaml_value(t, "lasers", l.sensor_id, "mount_height_sigma_m", num(l.mount_height_sigma_m));
+  if (time_offset_solved) t = set_yaml_value(t, "sensors", "", "laser_time_offset_s", num(calibrated.sensors.laser_time_offset_s));
+  t = set_yaml_value(t, "estimator", "", "accel_x_offset_mps2", num(calibrated.estimator.accel_x_offset_mps2));
+  // What the estimator will read from it.
+  const SystemConfig back = parse_config(t, "the calibrated config");
+  const LaserParams& b = back.lasers[static_cast<size_t>(laser2)];
+  auto same = [](double a, double c) { return std::abs(a - c) <= 1e-7 * std::max(1.0, std::abs(c)); };
+  if (!same(b.beam_angle_from_vertical_deg, l.beam_angle_from_vertical_deg) || !same(b.ahead_of_front_axle_m, l.ahead_of_front_axle_m) ||
+      !same(b.mount_height_m, l.mount_height_m) || !same(b.beam_angle_sigma_deg, l.beam_angle_sigma_deg) ||
+      !same(back.sensors.laser_time_offset_s, calibrated.sensors.laser_time_offset_s) ||
+      !same(back.estimator.accel_x_offset_mps2, calibrated.estimator.accel_x_offset_mps2))
+    throw ConfigError("the calibrated config does not read back as calibrated (a bug: please report it)");
+  return t;
 }
 
 std::string summary(const CalibrationResult& r, const std::string& id) {

@@ -46,6 +46,13 @@ CalibrationResult calibrate(const SystemConfig& config, const std::vector<PassDa
 
 // The config with laser 2's solved geometry (and 1-sigma) and the time offset, if solved.
 SystemConfig calibrated_config(const SystemConfig& config, int laser2, const CalibrationResult& r);
+// The input config's YAML text with only the calibrated values changed: the laser's beam angle,
+// position and height with their 1-sigma, the time offset when it was solved, and the x
+// accelerometer's offset. Its comments, every other value and the sections the estimator skips
+// (simulation) stay. Checked by
+// loading the result back; throws ConfigError if it does not give the calibrated values.
+std::string calibrated_config_text(const std::string& source, const SystemConfig& calibrated, int laser2,
+                                   bool time_offset_solved);
 std::string summary(const CalibrationResult& r, const std::string& laser2_id);
 
 }  // namespace roadprofile::calib

@@ -3,14 +3,17 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <iostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "calibrate/calibrator.hpp"
 #include "calibrate/laser2_residual.hpp"
 #include "config/config_loader.hpp"
+#include "estimator/output_file.hpp"
 
 using namespace roadprofile;
 using namespace roadprofile::calib;
@@ -36,8 +39,12 @@ options:
   --quiet                no progress
   --help                 this text
 
-Exit codes: 0 calibrated; 2 refused (one line says why: no bump, a standing car, a laser invalid
-throughout, too few samples, no convergence, an unreadable log) or bad arguments.
+The calibrated config is the input config with only the solved values and their 1-sigma changed
+(its comments and other sections kept). Every output is written whole or not at all, and none may be an input.
+
+Exit codes: 0 calibrated; 1 an output could not be written (one line names it and why); 2 refused
+(one line says why: no bump, a standing car, a laser invalid throughout, too few samples, no
+convergence, an unreadable log, an output that is an input) or bad arguments.
 )";
 
 int refuse(const std::string& why) {
@@ -72,9 +79,22 @@ int main(int argc, char** argv) {
     else logs.push_back(a);
   }
   if (logs.empty()) { std::cerr << kUsage; return 2; }
+  // No output may be one of the inputs (a failed or finished run would have replaced it).
+  for (const std::string& out : {out_config, summary_path, csv_path, json_path}) {
+    if (out.empty()) continue;
+    if (out == config_path || same_file(out, config_path))
+      return refuse(out + " is the input config (--config): write the calibrated config to a new file");
+    for (const std::string& l : logs)
+      if (out == l || same_file(out, l)) return refuse(out + " is an input log: write outputs to new files");
+  }
   SystemConfig config;
+  std::string config_source;
   try {
     config = load_config(config_path);
+    std::ifstream in(config_path);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    config_source = ss.str();
   } catch (const ConfigError& e) {
     std::cerr << "roadprofile-calibrate: " << e.what() << "\n";
     return 2;
@@ -106,8 +126,6 @@ int main(int argc, char** argv) {
   const CalibrationResult r = calibrate(config, passes, laser2, opt);
   const std::string text = summary(r, config.lasers[static_cast<size_t>(laser2)].sensor_id);
   if (!r.ok) return refuse(r.refusal);
-  std::cout << text;
-  if (!summary_path.empty()) std::ofstream(summary_path) << text;
   SystemConfig calibrated = calibrated_config(config, laser2, r);
   // The x accelerometer's offset (bias plus g times the IMU's mounting pitch), the mean of what
   // each pass's speed filter learnt: the estimator's prior for it from now on.
@@ -117,20 +135,25 @@ int main(int argc, char** argv) {
   char offset_line[160];
   std::snprintf(offset_line, sizeof offset_line, "x accelerometer offset: %.4f m/s^2 (was %.4f; estimator.accel_x_offset_mps2)\n",
                 calibrated.estimator.accel_x_offset_mps2, config.estimator.accel_x_offset_mps2);
-  std::cout << offset_line;
-  if (!summary_path.empty()) std::ofstream(summary_path, std::ios::app) << offset_line;
-  {
-    std::ofstream f(out_config);
-    if (!f) return refuse("cannot write " + out_config);
-    std::string comment = "Calibrated by roadprofile-calibrate from";
-    for (const std::string& l : logs) comment += " " + l;
-    comment += "\n" + text + offset_line;
-    f << to_yaml(calibrated, comment);
+
+  // Every output is made first, then written (each complete or not at all).
+  std::string config_text;
+  try {
+    config_text = calibrated_config_text(config_source, calibrated, laser2, r.time_offset_solved);
+  } catch (const ConfigError& e) {
+    return refuse(e.what());
   }
-  std::cout << "calibrated config: " << out_config << "\n";
+  std::string comment = "# Calibrated by roadprofile-calibrate from";
+  for (const std::string& l : logs) comment += " " + l;
+  comment += "\n";
+  {
+    std::istringstream lines(text + offset_line);
+    for (std::string l; std::getline(lines, l);) comment += "#   " + l + "\n";
+  }
+  config_text = comment + config_text;
+  std::vector<std::pair<std::string, std::string>> files = {{out_config, config_text}};
+  if (!summary_path.empty()) files.emplace_back(summary_path, text + offset_line);
   if (!json_path.empty()) {
-    std::ofstream f(json_path);
-    f.precision(12);
     auto arr = [&](const auto& a) {
       std::string out = "[";
       for (size_t i = 0; i < a.size(); ++i) out += (i ? ", " : "") + std::to_string(a[i]);
@@ -146,10 +169,10 @@ int main(int argc, char** argv) {
       << " \"time_offset_solved\": " << (r.time_offset_solved ? "true" : "false") << ",\n"
       << " \"rms_before_mm\": " << r.rms_before_mm << ", \"rms_after_mm\": " << r.rms_after_mm << ",\n"
       << " \"samples_used\": " << r.samples_used << ", \"iterations\": " << r.iterations << "}\n";
-    f << j.str();
+    files.emplace_back(json_path, j.str());
   }
   if (!csv_path.empty()) {
-    std::ofstream f(csv_path);
+    std::ostringstream f;
     f << "pass,kind,x_m,height_m\n";
     for (size_t k = 0; k < passes.size(); ++k) {
       const PassData& p = passes[k];
@@ -163,7 +186,32 @@ int main(int argc, char** argv) {
         }
       }
     }
-    std::cout << "profiles: " << csv_path << "\n";
+    files.emplace_back(csv_path, f.str());
   }
+  // All or nothing: every output's temporary file first (an unwritable folder fails here, before
+  // anything is written), then the contents, then the renames.
+  std::vector<std::unique_ptr<OutputFile>> outs;
+  for (const auto& f : files) {
+    outs.push_back(std::make_unique<OutputFile>(f.first));
+    if (!outs.back()->ok()) {
+      std::cerr << "roadprofile-calibrate: " << outs.back()->error() << "\n";
+      return 1;
+    }
+  }
+  for (size_t i = 0; i < files.size(); ++i) {
+    if (const std::string problem = write_text_to(*outs[i], files[i].second); !problem.empty()) {
+      std::cerr << "roadprofile-calibrate: " << problem << "\n";
+      return 1;
+    }
+  }
+  for (auto& o : outs) {
+    if (!o->commit()) {
+      std::cerr << "roadprofile-calibrate: " << o->error() << "\n";
+      return 1;
+    }
+  }
+  std::cout << text << offset_line;
+  std::cout << "calibrated config: " << out_config << "\n";
+  if (!csv_path.empty()) std::cout << "profiles: " << csv_path << "\n";
   return 0;
 }

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <iostream>
 #include <string>
@@ -17,6 +18,7 @@
 #include "estimator/channel_socket_filter.hpp"
 #include "estimator/log_file_check.hpp"
 #include "estimator/offline_travel.hpp"
+#include "estimator/output_file.hpp"
 #include "estimator/estimator_node.hpp"
 
 using namespace roadprofile;
@@ -38,7 +40,8 @@ through and the outputs added.
 options:
   --config FILE        YAML config (default: config/paper_halfcar.yaml of this checkout)
   --mode MODE          override estimator.mode: kalman, complementary or paper
-  --lcm-url URL        LCM URL (default: estimator.lcm_url, udpm on loopback with ttl=0)
+  --lcm-url URL        LCM URL (default: $LCM_DEFAULT_URL as for LCM's own tools, else the config's
+                       estimator.lcm_url: udpm on loopback with ttl=0)
   --queue N            receive queue capacity per channel (default 2000 messages = 10 s at 200 Hz)
   --cpu N|any          live: run on CPU core N only (with LCM's receive thread), so that each
                        message's hand-over between the two threads stays on one core (about a
@@ -84,11 +87,6 @@ int64_t now_utime() {
              std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-bool same_file(const std::string& a, const std::string& b) {
-  struct stat sa, sb;
-  return stat(a.c_str(), &sa) == 0 && stat(b.c_str(), &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
-}
-
 int replay(const SystemConfig& config, const std::string& in_path, const std::string& out_path, bool offline,
            double lag_s, bool quiet) {
   if (out_path.empty()) { std::cerr << "roadprofile-estimator: --replay needs --output OUT.lcmlog\n"; return 2; }
@@ -103,8 +101,16 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
   }
   lcm::LogFile in(in_path, "r");
   if (!in.good()) { std::cerr << "roadprofile-estimator: cannot read " << in_path << " as an LCM log\n"; return 2; }
-  lcm::LogFile out(out_path, "w");
-  if (!out.good()) { std::cerr << "roadprofile-estimator: cannot write " << out_path << "\n"; return 2; }
+  // Written beside its final name and renamed over it at the end: a failed replay leaves no
+  // partial output and an older OUT as it was.
+  OutputFile target(out_path);
+  if (!target.ok()) { std::cerr << "roadprofile-estimator: " << target.error() << "\n"; return 1; }
+  lcm::LogFile out(target.temp_path(), "w");
+  if (!out.good()) {
+    target.fail(errno);
+    std::cerr << "roadprofile-estimator: " << target.error() << "\n";
+    return 1;
+  }
 
   TravelTrack track;
   const bool kalman = config.estimator.mode == EstimatorMode::kKalman;
@@ -127,7 +133,7 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
     oev.channel = ch;
     oev.datalen = static_cast<int32_t>(data.size());
     oev.data = const_cast<uint8_t*>(data.data());
-    out.writeEvent(&oev);
+    if (target.ok() && out.writeEvent(&oev) != 0) target.fail(errno);
     ++n_out;
   });
   if (offline && kalman) node.estimator().smooth_offline(lag_s);
@@ -138,7 +144,8 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
   while (const lcm::LogEvent* ev = in.readNextEvent()) {
     good_end = std::ftell(in.getFilePtr());
     ts = ev->timestamp;
-    out.writeEvent(const_cast<lcm::LogEvent*>(ev));  // inputs copied through
+    if (out.writeEvent(const_cast<lcm::LogEvent*>(ev)) != 0) target.fail(errno);  // inputs copied through
+    if (!target.ok()) break;
     node.on_message(ev->channel, ev->data, ev->datalen);
     node.on_clock(ts);
     ++n_in;
@@ -148,6 +155,24 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
     }
   }
   node.finish();
+  if (target.ok() && (std::fflush(out.getFilePtr()) != 0 || std::ferror(out.getFilePtr()))) target.fail(errno);
+  if (!target.ok()) {
+    std::cerr << "roadprofile-estimator: " << target.error() << "\n";
+    return 1;
+  }
+  int64_t inputs = 0;
+  for (const ChannelCounts& c : node.counts()) inputs += c.message_count;
+  if (inputs == 0) {
+    std::string names;
+    for (const std::string& ch : node.input_channels()) names += (names.empty() ? "" : ", ") + ch;
+    std::cerr << "roadprofile-estimator: " << in_path << " holds none of the input channels (" << names
+              << "): a log of another car or project, or a config whose channel names differ (--config)\n";
+    return 2;
+  }
+  if (!target.commit()) {
+    std::cerr << "roadprofile-estimator: " << target.error() << "\n";
+    return 1;
+  }
   const long end = good_end;
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (end < file_size) {
@@ -301,5 +326,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (!replay_in.empty()) return replay(config, replay_in, replay_out, offline, lag_s, quiet);
+  // As LCM's own tools (lcm-logger, lcm-spy) choose their bus: the option, then the variable.
+  const char* env_url = std::getenv("LCM_DEFAULT_URL");
+  if (url.empty() && env_url && *env_url) url = env_url;
   return live(config, url.empty() ? config.estimator.lcm_url : url, queue, cpu, socket_filter, quiet);
 }

@@ -23,10 +23,20 @@ def run(args) -> int:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    need = ("pass", "kind", "x_m", "height_m")
     try:
-        data = np.genfromtxt(args.csv, delimiter=",", names=True, dtype=None, encoding="utf-8")
-    except (OSError, ValueError) as exc:
-        print(f"roadprofile plot-calibration: error: {args.csv}: {exc}", file=sys.stderr)
+        import warnings
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # an empty file: said below in one line
+            data = np.genfromtxt(args.csv, delimiter=",", names=True, dtype=None, encoding="utf-8")
+        if data.dtype.names is None or not set(need) <= set(data.dtype.names) or data.size == 0:
+            raise ValueError("not a calibration CSV (roadprofile-calibrate --csv writes one: a header "
+                             f"{','.join(need)} and rows)")
+        data = np.atleast_1d(data)
+    except (OSError, ValueError, IndexError) as exc:
+        msg = str(exc) if "calibration CSV" in str(exc) else (exc.strerror if isinstance(exc, OSError) and exc.strerror
+                                                              else "not a calibration CSV (empty or unreadable)")
+        print(f"roadprofile plot-calibration: error: {args.csv}: {msg}", file=sys.stderr)
         return 2
     passes = sorted(set(int(p) for p in data["pass"]))
     fig, axes = plt.subplots(2, len(passes), figsize=(6 * len(passes), 7), squeeze=False)
@@ -57,6 +67,7 @@ def run(args) -> int:
     fig.suptitle("Laser calibration: laser 2's profile against laser 1's, before and after")
     fig.tight_layout()
     out = args.out or args.csv.rsplit(".", 1)[0] + ".png"
-    fig.savefig(out, dpi=120)
+    from roadprofile.outputs import save_figure
+    save_figure(fig, out, dpi=120)
     print(out)
     return 0

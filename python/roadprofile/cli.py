@@ -22,7 +22,13 @@ def main(argv: list[str] | None = None) -> int:
     if not args.command:
         parser.print_help()
         return 2
-    return args.run(args)
+    from roadprofile.outputs import OutputError
+    try:
+        return args.run(args)
+    except OutputError as exc:
+        # An output that cannot be written: one line, no traceback, nothing half-written.
+        print(f"roadprofile {args.command}: error: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

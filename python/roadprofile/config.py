@@ -7,6 +7,9 @@ from pathlib import Path
 from roadprofile import _core
 from roadprofile.sim.sim_params import SimParams
 
+# A config that cannot be used: str() names the file and the key.
+ConfigError = _core.ConfigError
+
 
 def default_config_path() -> str:
     return str(Path(__file__).resolve().parents[2] / "config" / "paper_halfcar.yaml")

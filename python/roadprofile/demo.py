@@ -59,8 +59,12 @@ class Supervisor:
 
 
 def run(args) -> int:
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    from roadprofile.outputs import OutputError, output_folder, write_output
+    try:
+        out = output_folder(args.out)
+    except OutputError as exc:
+        print(f"[demo] error: {exc}", file=sys.stderr)
+        return 1
     log = out / "demo.lcmlog"
     url = isolated_url()
     sup = Supervisor()
@@ -96,7 +100,7 @@ def run(args) -> int:
     figures = make_figures(read_log(str(log)), str(out / "plots"))
     scores = score_log(str(log), bump=(bump_at, bump_at + 0.35))
     summary = format_scores(scores)
-    (out / "accuracy.txt").write_text(summary + "\n")
+    write_output(out / "accuracy.txt", summary + "\n")
     print("\nAccuracy against the plant's truth (errors high-passed at 20 m):")
     print(summary)
     print(f"\nlog:      {log}\nplots:    {out / 'plots'} ({len(figures)} figures)\nsummary:  {out / 'accuracy.txt'}")

@@ -49,6 +49,20 @@ def decode_any(data: bytes):
         raise DecodeError(f"{cls.__name__}: truncated or corrupt ({len(data)} bytes): {exc}") from exc
 
 
+LCM_PROVIDERS = ("udpm", "mpudpm", "file", "memq", "tcpq")
+
+
+def bus_url(arg: str | None, config_url: str) -> str:
+    """The LCM URL a tool uses, as LCM's own tools choose it: --lcm-url, else $LCM_DEFAULT_URL,
+    else the config's estimator.lcm_url. ValueError (one line) for a provider LCM does not have."""
+    url = arg or os.environ.get("LCM_DEFAULT_URL") or config_url
+    provider = url.split("://", 1)[0] if "://" in url else ""
+    if provider not in LCM_PROVIDERS:
+        raise ValueError(f"cannot use LCM URL '{url}': its provider must be one of {', '.join(LCM_PROVIDERS)} "
+                         "(e.g. udpm://239.255.76.67:7667?ttl=0)")
+    return url
+
+
 def isolated_url(port: int | None = None) -> str:
     """A udpm URL on loopback (ttl=0) with its own port, so tests and demos do not hear others."""
     if port is None:

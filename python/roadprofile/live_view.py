@@ -70,7 +70,8 @@ def run_live(args) -> int:
     import matplotlib.pyplot as plt
     import lcm
     from roadprofile.config import Config
-    url = args.lcm_url or Config().estimator["lcm_url"]
+    from roadprofile.lcm_util import bus_url
+    url = bus_url(args.lcm_url, Config().estimator["lcm_url"])
     lc = lcm.LCM(url)
     buf = LiveBuffers(args.seconds)
     lc.subscribe(".*", buf.on_message)
@@ -142,7 +143,8 @@ def run_live(args) -> int:
     except KeyboardInterrupt:
         pass
     if args.save:
-        fig.savefig(args.save, dpi=100)
+        from roadprofile.outputs import save_figure
+        save_figure(fig, args.save, dpi=100)
     print(f"live view: {buf.frames} frames in {time.monotonic() - t0:.1f} s "
           f"({buf.frames / max(time.monotonic() - t0, 1e-9):.1f} Hz)", file=sys.stderr)
     return 0

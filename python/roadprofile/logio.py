@@ -51,18 +51,25 @@ def intact_length(path: str) -> int:
         return off
 
 
-def read_log(path: str, channels: set[str] | None = None) -> LogContents:
-    import lcm
+def check_log_file(path: str) -> None:
+    """LogError (one line) unless path is a regular file that starts as an LCM log does."""
     if not os.path.exists(path):
         raise LogError(f"{path}: no such file")
     if not os.path.isfile(path):
         # LCM's log reader seeks back after each event: on a pipe it silently drops every other one.
         raise LogError(f"{path}: not a regular file (LCM's log reader needs one; write the log to a file first)")
-    out = LogContents(path, size_bytes=os.path.getsize(path))
+    if os.path.getsize(path) == 0:
+        raise LogError(f"{path}: empty, not an LCM log")
     with open(path, "rb") as f:
         head = f.read(4)
-    if head != b"\xed\xa1\xda\x01":
+    if head != LCM_SYNC.to_bytes(4, "big"):
         raise LogError(f"{path}: not an LCM log (it does not start with the LCM event sync word)")
+
+
+def read_log(path: str, channels: set[str] | None = None) -> LogContents:
+    import lcm
+    check_log_file(path)
+    out = LogContents(path, size_bytes=os.path.getsize(path))
     log = lcm.EventLog(path, "r")
     try:
         while True:

@@ -17,7 +17,7 @@ def add_parser(sub):
     p.add_argument("--bump-at-m", type=float, default=None, help="score a bump starting here (m)")
     p.add_argument("--bump-length-m", type=float, default=0.35)
     p.add_argument("--live", action="store_true", help="live view of the bus instead of a log")
-    p.add_argument("--lcm-url", help="LCM URL for --live")
+    p.add_argument("--lcm-url", help="LCM URL for --live (default: $LCM_DEFAULT_URL, else estimator.lcm_url of the config)")
     p.add_argument("--seconds", type=float, default=5.0, help="--live: how many seconds to show")
     p.add_argument("--duration-s", type=float, help="--live: stop after this long (default: until closed)")
     p.add_argument("--save", help="--live: save the last frame to this PNG when stopping")

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from roadprofile.logio import LogContents, profile_arrays, truth_arrays
+from roadprofile.outputs import output_folder, save_figure
 
 
 def _masked(values, valid):
@@ -33,11 +34,9 @@ def _shade_invalid(ax, x, valid, label="invalid / no data"):
 
 def _save(fig, out: Path, name: str, pdf: bool) -> list[Path]:
     fig.tight_layout()
-    paths = [out / f"{name}.png"]
-    fig.savefig(paths[0], dpi=130)
+    paths = [save_figure(fig, out / f"{name}.png", dpi=130)]
     if pdf:
-        paths.append(out / f"{name}.pdf")
-        fig.savefig(paths[1])
+        paths.append(save_figure(fig, out / f"{name}.pdf"))
     return paths
 
 
@@ -47,8 +46,7 @@ def make_figures(log: LogContents, out_dir: str, pdf: bool = False, profile_chan
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_folder(out_dir)
     written: list[Path] = []
     prof_msgs = log.channel(profile_channel)
     truth_msgs = log.channel("SIM_TRUTH")

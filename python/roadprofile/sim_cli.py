@@ -20,7 +20,7 @@ def add_parser(sub):
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("--config", help="YAML config (default: config/paper_halfcar.yaml)")
     p.add_argument("--log", metavar="FILE", help="write an LCM log file instead of publishing on the bus")
-    p.add_argument("--lcm-url", help="LCM URL for live mode (default: estimator.lcm_url of the config)")
+    p.add_argument("--lcm-url", help="LCM URL for live mode (default: $LCM_DEFAULT_URL, else estimator.lcm_url of the config)")
     p.add_argument("--rate", type=float, default=1.0, help="live mode: times faster than real time")
     p.add_argument("--ideal", action="store_true", help="turn every sensor imperfection off")
     p.add_argument("--start-utime", type=int, help="utime of the first sample (default: now live, fixed for logs)")
@@ -75,20 +75,27 @@ def simulate(args, emit, start_utime: int, progress: bool) -> int:
 
 
 def run(args) -> int:
+    from roadprofile.outputs import atomic_output
     from roadprofile.sim.events import BusPublisher, LogWriter
     try:
         if args.log:
-            writer = LogWriter(args.log)
             start = args.start_utime if args.start_utime is not None else DEFAULT_START_UTIME
             t0 = time.monotonic()
-            simulate(args, writer, start, progress=not args.quiet)
-            writer.close()
+            # The log appears under its name only when complete: a bad config, a full disk or
+            # Ctrl-C leaves an older log there as it was.
+            with atomic_output(args.log) as tmp:
+                writer = LogWriter(str(tmp))
+                try:
+                    simulate(args, writer, start, progress=not args.quiet)
+                finally:
+                    writer.close()
             if not args.quiet:
                 print(f"roadprofile sim: wrote {writer.count} events to {args.log} "
                       f"in {time.monotonic() - t0:.1f} s", file=sys.stderr)
             return 0
         from roadprofile.config import Config
-        url = args.lcm_url or Config(args.config).estimator["lcm_url"]
+        from roadprofile.lcm_util import bus_url
+        url = bus_url(args.lcm_url, Config(args.config).estimator["lcm_url"])
         start = args.start_utime if args.start_utime is not None else int(time.time() * 1e6)
         pub = BusPublisher(url, args.rate, start)
         if not args.quiet:
@@ -97,7 +104,12 @@ def run(args) -> int:
         return 0
     except KeyboardInterrupt:
         return 130
-    except (ValueError, OSError, RuntimeError) as exc:
+    except OSError as exc:
+        # A write error names the file (OutputError) or carries it in its filename.
+        where = f"{args.log}: " if args.log and not str(exc).startswith("cannot write") else ""
+        print(f"roadprofile sim: error: {where}{exc.strerror if where and exc.strerror else exc}", file=sys.stderr)
+        return 1
+    except (ValueError, RuntimeError) as exc:
         print(f"roadprofile sim: error: {exc}", file=sys.stderr)
         return 2
 

@@ -17,7 +17,7 @@ import sys
 import time
 from collections import deque
 
-from roadprofile.lcm_util import DecodeError, decode_any, isolated_url, lcm_env, real_lcm_binary, types_jar
+from roadprofile.lcm_util import DecodeError, bus_url, decode_any, isolated_url, lcm_env, real_lcm_binary, types_jar
 
 
 def add_parser(sub):
@@ -25,7 +25,7 @@ def add_parser(sub):
                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--text", action="store_true", help="terminal table instead of the lcm-spy window")
     p.add_argument("--log", metavar="FILE", help="spy on a recorded log (played with lcm-logplayer)")
-    p.add_argument("--lcm-url", help="LCM URL (default: estimator.lcm_url of the config)")
+    p.add_argument("--lcm-url", help="LCM URL (default: $LCM_DEFAULT_URL, else estimator.lcm_url of the config)")
     p.add_argument("--config", help="config with the expected channel rates (default: the paper's)")
     p.add_argument("--duration-s", type=float, help="--text: stop after this long and print the table once")
     p.add_argument("--speed", type=float, default=1.0, help="--log: playback speed")
@@ -118,7 +118,12 @@ class ChannelTable:
 
 def run_text(url: str, expected: dict, duration_s: float | None) -> int:
     import lcm
-    lc = lcm.LCM(url)
+    try:
+        lc = lcm.LCM(url)
+    except RuntimeError:
+        print(f"roadprofile spy: error: cannot open LCM at {url} (a URL is udpm://ADDR:PORT?ttl=0, "
+              "or see LCM's lcm_create docs)", file=sys.stderr)
+        return 2
     table = ChannelTable(expected)
     lc.subscribe(".*", lambda ch, data: table.on_message(ch, data, time.monotonic()))
     t0 = last_draw = time.monotonic()
@@ -138,14 +143,18 @@ def run_text(url: str, expected: dict, duration_s: float | None) -> int:
 
 
 def run(args) -> int:
-    from roadprofile.config import Config
-    cfg = Config(args.config)
-    url = args.lcm_url or cfg.estimator["lcm_url"]
+    from roadprofile.config import Config, ConfigError
+    from roadprofile.logio import LogError, check_log_file
+    try:
+        cfg = Config(args.config)
+        if args.log:
+            check_log_file(args.log)
+        url = bus_url(args.lcm_url, cfg.estimator["lcm_url"])
+    except (ConfigError, LogError, ValueError, OSError) as exc:
+        print(f"roadprofile spy: error: {exc}", file=sys.stderr)
+        return 2
     player = None
     if args.log:
-        if not os.path.exists(args.log):
-            print(f"roadprofile spy: {args.log}: no such file", file=sys.stderr)
-            return 2
         url = args.lcm_url or isolated_url()
         player = subprocess.Popen([real_lcm_binary("lcm-logplayer"), f"--lcm-url={url}", f"--speed={args.speed}", args.log],
                                   start_new_session=True, env=lcm_env())
