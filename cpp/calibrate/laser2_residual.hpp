@@ -16,6 +16,7 @@
 #include <ceres/cubic_interpolation.h>
 
 #include "calibrate/calibration_data.hpp"
+#include "core/beam_geometry.hpp"
 
 namespace roadprofile::calib {
 
@@ -28,19 +29,17 @@ struct Laser1Profile {
 };
 
 // Footprint position and road height of a laser-2 sample for parameters q (see the equations
-// above); templated so that the residual (autodiff) and the reports (double) share it.
+// above): the estimator's beam geometry (beam_footprint), at the laser's instant.
 template <typename T>
 void laser2_point(const Laser2Sample& s, const T* q, double lf, double hcg, T* foot_x, T* road) {
-  using std::cos;
-  using std::sin;
   const T z = s.heave_m + s.heave_rate_mps * q[3];
   const T th = s.pitch_rad + s.pitch_rate_radps * q[3];
   const T x_axle = s.axle_m + s.speed_mps * q[3];
   const T bx = lf + q[1];
   const T bz = q[2] - hcg;
-  const T mount_z = hcg + z - bx * sin(th) + bz * cos(th);
-  *foot_x = x_axle - lf + bx * cos(th) + bz * sin(th) + s.distance_m * sin(q[0] - th);
-  *road = mount_z - s.distance_m * cos(q[0] - th);
+  T ahead;
+  beam_footprint(bx, bz, q[0], hcg, lf, s.distance_m, z, th, road, &ahead);
+  *foot_x = x_axle + ahead;
 }
 
 struct Laser2Residual {

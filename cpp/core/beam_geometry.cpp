@@ -16,13 +16,9 @@ LaserMount LaserMount::from_params(const LaserParams& l, const VehicleParams& v)
 
 RoadPoint road_point_exact(const LaserMount& m, double cg_height_m, double cg_to_front_axle_m,
                            double d, double z, double theta) {
-  const double c = std::cos(theta), s = std::sin(theta);
-  const double mount_x = -cg_to_front_axle_m + m.ahead_of_cg_m * c + m.above_cg_m * s;
-  const double mount_z = cg_height_m + z - m.ahead_of_cg_m * s + m.above_cg_m * c;
-  const double beam = m.beam_angle_rad - theta;
   RoadPoint p;
-  p.height_m = mount_z - d * std::cos(beam);
-  p.footprint_ahead_of_axle_m = mount_x + d * std::sin(beam);
+  beam_footprint(m.ahead_of_cg_m, m.above_cg_m, m.beam_angle_rad, cg_height_m, cg_to_front_axle_m, d, z, theta,
+                 &p.height_m, &p.footprint_ahead_of_axle_m);
   return p;
 }
 

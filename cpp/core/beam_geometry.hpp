@@ -2,6 +2,8 @@
 // pitch. Frames: path frame X forward, Z up; body pitch theta positive nose-down (ISO 8855).
 #pragma once
 
+#include <cmath>
+
 #include "core/params.hpp"
 
 namespace roadprofile {
@@ -26,6 +28,21 @@ struct RoadPoint {
 // bz cos(theta)) relative to the CG's static position; the beam points along
 // (sin(alpha - theta), -cos(alpha - theta)) so the footprint is d sin(alpha - theta) ahead of the
 // mount and d cos(alpha - theta) below it. On a flat road this gives zero height at any pitch.
+// Written once for any scalar: double in the estimator, Ceres' Jet where calibration solves for
+// the mount (bx, bz, alpha) and the clock offset (z, theta at the laser's instant).
+template <typename T, typename M>
+void beam_footprint(const M& bx, const M& bz, const M& alpha, double cg_height_m, double cg_to_front_axle_m,
+                    double distance_m, const T& z, const T& theta, T* height_m, T* footprint_ahead_of_axle_m) {
+  using std::cos;
+  using std::sin;
+  const T c = cos(theta), s = sin(theta);
+  const T mount_x = -cg_to_front_axle_m + bx * c + bz * s;
+  const T mount_z = cg_height_m + z - bx * s + bz * c;
+  const T beam = alpha - theta;
+  *height_m = mount_z - distance_m * cos(beam);
+  *footprint_ahead_of_axle_m = mount_x + distance_m * sin(beam);
+}
+
 RoadPoint road_point_exact(const LaserMount& m, double cg_height_m, double cg_to_front_axle_m,
                            double distance_m, double heave_m, double pitch_rad);
 
