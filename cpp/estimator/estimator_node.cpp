@@ -1,5 +1,6 @@
 #include "estimator/estimator_node.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "roadprofile/estimator_status_t.hpp"
@@ -9,7 +10,8 @@ namespace roadprofile {
 EstimatorNode::EstimatorNode(const SystemConfig& c, Publish publish)
     : est_(c), publish_(std::move(publish)),
       preview_period_us_(static_cast<int64_t>(std::llround(1e6 / c.estimator.preview_rate_hz))),
-      status_period_us_(static_cast<int64_t>(std::llround(1e6 / c.estimator.status_rate_hz))) {
+      status_period_us_(static_cast<int64_t>(std::llround(1e6 / c.estimator.status_rate_hz))),
+      gap_us_(static_cast<int64_t>(c.estimator.sensor_timeout_s * 1e6)) {
   const int64_t sensor_period = static_cast<int64_t>(std::llround(1e6 / c.sensors.rate_hz));
   auto add = [&](const std::string& ch, Kind k, int laser, int64_t period) {
     routes_[ch] = Route{k, counts_.size(), laser, period};
@@ -34,16 +36,29 @@ std::vector<std::string> EstimatorNode::input_channels() const {
 }
 
 void EstimatorNode::count(const Route& r, InputResult result, int64_t utime) {
+  // Each message in at most one counter. A gap between two accepted samples is samples lost on
+  // the way (bus, receive queue), less those that came and were counted as invalid or rejected;
+  // a gap longer than the sensor timeout (the sensor was off, its clock jumped) is one event.
   ChannelCounts& c = counts_[r.counts_index];
   switch (result) {
     case InputResult::kAccepted:
-      // Samples missing between two accepted ones were lost on the way (bus, receive queue).
-      if (c.last_utime > 0 && utime - c.last_utime > r.period_us * 3 / 2)
-        c.dropped_count += (utime - c.last_utime + r.period_us / 2) / r.period_us - 1;
+      if (c.last_utime > 0 && utime - c.last_utime > r.period_us * 3 / 2) {
+        if (utime - c.last_utime > gap_us_) {
+          ++c.gap_count;
+        } else {
+          const int64_t missing = (utime - c.last_utime + r.period_us / 2) / r.period_us - 1;
+          c.dropped_count += std::max<int64_t>(0, missing - c.counted_since_accepted);
+        }
+      }
       c.last_utime = utime;
+      c.counted_since_accepted = 0;
       break;
-    case InputResult::kInvalid: ++c.invalid_count; c.last_utime = std::max(c.last_utime, utime); break;
-    case InputResult::kRejected: ++c.rejected_count; break;
+    case InputResult::kInvalid:
+      ++c.invalid_count;
+      ++c.counted_since_accepted;
+      c.last_utime = std::max(c.last_utime, utime);
+      break;
+    case InputResult::kRejected: ++c.rejected_count; ++c.counted_since_accepted; break;
     case InputResult::kLate: ++c.dropped_count; break;
   }
 }
@@ -57,25 +72,25 @@ void EstimatorNode::on_message(const std::string& channel, const void* data, int
   switch (r.kind) {
     case Kind::kImu: {
       ImuSample s;
-      if (!decode_imu(data, size, &s)) { ++c.rejected_count; return; }
+      if (!decode_imu(data, size, &s)) { ++c.rejected_count; ++c.counted_since_accepted; return; }
       count(r, est_.add_imu(s), s.utime);
       break;
     }
     case Kind::kCorner: {
       CornerAccelSample s;
-      if (!decode_corner_accel(data, size, &s)) { ++c.rejected_count; return; }
+      if (!decode_corner_accel(data, size, &s)) { ++c.rejected_count; ++c.counted_since_accepted; return; }
       count(r, est_.add_corner_accel(s), s.utime);
       break;
     }
     case Kind::kSpeed: {
       SpeedSample s;
-      if (!decode_speed(data, size, &s)) { ++c.rejected_count; return; }
+      if (!decode_speed(data, size, &s)) { ++c.rejected_count; ++c.counted_since_accepted; return; }
       count(r, est_.add_speed(s), s.utime);
       break;
     }
     case Kind::kLaser: {
       LaserSample s;
-      if (!decode_laser(data, size, r.laser_index, &s)) { ++c.rejected_count; return; }
+      if (!decode_laser(data, size, r.laser_index, &s)) { ++c.rejected_count; ++c.counted_since_accepted; return; }
       const InputResult res = est_.add_laser(s, &point_);
       count(r, res, s.utime);
       if (!est_.deferred_output() && (res == InputResult::kAccepted || res == InputResult::kInvalid)) {
@@ -185,7 +200,8 @@ void EstimatorNode::publish_status(int64_t arrival_utime) {
   }
   int8_t state = estimator_status_t::STATE_OK;
   if (counts_[0].last_utime == 0) state = estimator_status_t::STATE_STARTING;
-  else if (f & ~faults::kStopped) state = estimator_status_t::STATE_DEGRADED;
+  // Informational bits (standing, the start-up warm-up with its outputs valid) do not degrade.
+  else if (f & ~(faults::kStopped | faults::kWarmingUp)) state = estimator_status_t::STATE_DEGRADED;
   else if (f & faults::kStopped) state = estimator_status_t::STATE_STOPPED;
   LearntOffsets offsets;
   double ax = 0.0;

@@ -53,6 +53,7 @@ class EstimatorNode {
   int64_t next_status_utime_ = INT64_MIN;
   int64_t last_status_utime_ = INT64_MIN;
   int64_t status_period_us_;
+  int64_t gap_us_;  // a longer gap in a channel's samples is an outage or a clock jump, not drops
   int64_t profiles_published_ = 0;
   // Arrival time of the newest message, and whether one came since the last clock tick: a
   // stream quiet for the reorder window is flushed.

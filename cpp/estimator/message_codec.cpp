@@ -123,6 +123,7 @@ void encode_status(int64_t utime, int8_t state, const std::string& mode, int32_t
     s.invalid_count = c.invalid_count;
     s.rejected_count = c.rejected_count;
     s.last_utime = c.last_utime;
+    s.gap_count = c.gap_count;
     m.channels.push_back(s);
   }
   encode_into(m, buf);

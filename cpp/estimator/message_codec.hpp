@@ -28,6 +28,10 @@ struct ChannelCounts {
   int64_t invalid_count = 0;
   int64_t rejected_count = 0;
   int64_t last_utime = 0;
+  int64_t gap_count = 0;
+  // Messages since the last accepted one that were counted elsewhere (invalid, rejected): the
+  // samples of a gap they account for are not dropped.
+  int64_t counted_since_accepted = 0;
 };
 // The sensors' offsets the filters have learnt (estimator_status_t); non-finite values go out as 0.
 struct LearntOffsets {

@@ -177,6 +177,21 @@ def test_the_status_reports_the_x_accelerometer_offset_the_speed_filter_learnt(b
     assert learnt[0][1] != 0.0
 
 
+def test_the_status_is_ok_during_the_warm_up_and_counts_nothing_twice(bin_dir, sim_log, tmp_path):
+    # A clean drive: the outputs are valid from the start, so the start-up warm-up is state OK
+    # with its bit (128), never DEGRADED; no channel counts a drop, a rejection or a gap.
+    log = sim_log("bump30", "--road", "bump", "--speed-kph", "30")
+    out = tmp_path / "o.lcmlog"
+    assert replay(bin_dir, log, out).returncode == 0
+    status = [decode_any(e.data) for e in lcm.EventLog(str(out), "r") if e.channel == "ESTIMATOR_STATUS"]
+    warm = [s for s in status if s.fault_flags & 128]
+    assert warm, "no status during the warm-up"
+    assert all(s.state == 1 for s in warm if s.fault_flags == 128), [(s.state, s.fault_flags) for s in warm]
+    last = {c.channel: c for c in status[-1].channels}
+    for c in last.values():
+        assert (c.dropped_count, c.rejected_count, c.gap_count) == (0, 0, 0), c.channel
+
+
 def test_replay_is_deterministic_and_copies_the_inputs_through(bin_dir, sim_log, tmp_path):
     log = sim_log("bump30_11", "--road", "bump", "--speed-kph", "30", "--seed", "11")
     a, b = tmp_path / "a.lcmlog", tmp_path / "b.lcmlog"

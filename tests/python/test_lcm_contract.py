@@ -17,8 +17,8 @@ from roadprofile.lcm_util import DecodeError, decode_any, lcm_env
 GOLDEN_FINGERPRINTS = {
     "laser_height_t": "de06769533bf004a", "imu_t": "69e6d10eafec4043", "corner_accel_t": "ceaee014e6bacde7",
     "vehicle_speed_t": "c7f256e4a98e1502", "road_profile_t": "b4506ef924e3675a",
-    "road_preview_t": "bce165c46976a7ad", "channel_status_t": "2ea84389c0cb5782",
-    "estimator_status_t": "09a2e6f56af14c63", "laser_truth_t": "7c46fadb8d3913a1",
+    "road_preview_t": "bce165c46976a7ad", "channel_status_t": "459d447962b6993b",
+    "estimator_status_t": "378ce8d4aec7cfd5", "laser_truth_t": "7c46fadb8d3913a1",
     "sim_truth_t": "4acd48d4d082f538",
 }
 
