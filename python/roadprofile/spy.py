@@ -59,11 +59,26 @@ def key_fields(m) -> str:
         return f"axle at {m.front_axle_distance_m:.2f} m, {sum(m.valid)}/{m.num_points} points valid"
     if name == "estimator_status_t":
         states = ["STARTING", "OK", "DEGRADED", "STOPPED"]
-        return (f"{states[m.state] if 0 <= m.state < 4 else m.state} faults=0x{m.fault_flags:x} mode={m.mode} "
-                f"x offset={m.accel_x_offset_mps2:+.3f} m/s2 gyro bias={m.gyro_bias_radps:+.5f} rad/s")
+        return f"{states[m.state] if 0 <= m.state < 4 else m.state} {fault_names(m.fault_flags)} ({m.mode})"
     if name == "sim_truth_t":
         return f"axle at {m.front_axle_distance_m:.2f} m heave={1e3 * m.body_heave_m:+.1f} mm"
     return name
+
+
+# ESTIMATOR_STATUS fault bits (cpp/core/estimator.hpp, namespace faults).
+FAULTS = {1: "no IMU", 2: "no speed", 4: "no laser", 8: "no corner accel", 16: "inertial gap", 32: "clock reset",
+          64: "stopped", 128: "warming up"}
+
+
+def fault_names(flags: int) -> str:
+    names = [n for bit, n in FAULTS.items() if flags & bit]
+    unknown = flags & ~sum(FAULTS)
+    if unknown:
+        names.append(f"0x{unknown:x}")
+    return ", ".join(names) if names else "no faults"
+
+
+WIDTH = 80  # a terminal over ssh
 
 
 class ChannelTable:
@@ -75,17 +90,17 @@ class ChannelTable:
         self.arrivals: dict[str, deque] = {}
         self.count: dict[str, int] = {}
         self.last: dict[str, str] = {}
-        self.last_utime: dict[str, int] = {}
+        self.last_arrival: dict[str, float] = {}
         self.bad: dict[str, int] = {}
 
     def on_message(self, channel: str, data: bytes, now: float):
         self.count[channel] = self.count.get(channel, 0) + 1
         q = self.arrivals.setdefault(channel, deque())
         q.append(now)
+        self.last_arrival[channel] = now
         try:
             m = decode_any(data)
             self.last[channel] = key_fields(m)
-            self.last_utime[channel] = getattr(m, "utime", 0)
         except DecodeError as exc:
             self.bad[channel] = self.bad.get(channel, 0) + 1
             self.last[channel] = f"undecodable: {exc}"
@@ -97,8 +112,7 @@ class ChannelTable:
         return len(q) / self.window
 
     def render(self, now: float) -> str:
-        lines = [f"{'channel':18s} {'rate Hz':>8s} {'count':>8s} {'last utime':>17s}  last message",
-                 "-" * 100]
+        lines = [f"{'channel':16s} {'rate Hz':>7s}  {'count':>8s} {'age s':>6s}  last message", "-" * WIDTH]
         warnings = []
         for ch in sorted(set(self.count) | set(self.expected)):
             r = self.rate(ch, now)
@@ -111,9 +125,10 @@ class ChannelTable:
                 if want and ch not in ("SIM_TRUTH",):
                     warnings.append(f"WARNING: {ch} silent (expected {want:g} Hz)")
                 continue
-            lines.append(f"{ch:18s} {r:8.1f}{flag:2s}{self.count[ch]:7d} {self.last_utime.get(ch, 0):17d}  "
-                         f"{self.last.get(ch, '')}")
-        return "\n".join(lines + [""] + warnings)
+            row = (f"{ch[:16]:16s} {r:7.1f}{flag:2s}{self.count[ch]:8d} {now - self.last_arrival[ch]:6.2f}  "
+                   f"{self.last.get(ch, '')}")
+            lines.append(row if len(row) <= WIDTH else row[:WIDTH - 1] + "…")
+        return "\n".join(lines + [""] + [w[:WIDTH] for w in warnings])
 
 
 def run_text(url: str, expected: dict, duration_s: float | None) -> int:
@@ -166,7 +181,25 @@ def run(args) -> int:
             print(f"roadprofile spy: {jar} not found: build first (./tools/test)", file=sys.stderr)
             return 2
         env = dict(lcm_env(), CLASSPATH=jar)
-        return subprocess.call([real_lcm_binary("lcm-spy"), f"--lcm-url={url}"], env=env)
+        # lcm-spy (a script that starts Java) in a process group of its own, stopped with this
+        # command whatever stops it: Ctrl-C, kill (SIGTERM) or the terminal going away (SIGHUP).
+        gui = subprocess.Popen([real_lcm_binary("lcm-spy"), f"--lcm-url={url}"], env=env, start_new_session=True)
+
+        def stop(signum, frame):
+            raise KeyboardInterrupt
+
+        for sig in (signal.SIGTERM, signal.SIGHUP):
+            signal.signal(sig, stop)
+        try:
+            return gui.wait()
+        finally:
+            if gui.poll() is None:
+                os.killpg(gui.pid, signal.SIGTERM)
+                try:
+                    gui.wait(5)
+                except subprocess.TimeoutExpired:
+                    os.killpg(gui.pid, signal.SIGKILL)
+                    gui.wait()
     except KeyboardInterrupt:
         return 130
     finally:

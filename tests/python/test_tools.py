@@ -37,6 +37,12 @@ def test_text_spy_reports_the_channel_rates(live_bus):
     assert abs(rates["ROAD_PROFILE"] - 400) < 40, out
     assert abs(rates["ROAD_PREVIEW"] - 50) < 8, out
     assert "LASER_1 d=0.4" in out  # key fields of the last message
+    # For a terminal over ssh: 80 columns, each channel's age, the status's faults by name.
+    assert max(len(line) for line in out.splitlines()) <= 80, out
+    ages = {m.group(1): float(m.group(2)) for m in re.finditer(r"^(\S+)\s+[\d.]+ *!?\s+\d+\s+([\d.]+)  ", out, re.M)}
+    assert ages["IMU"] < 0.5 and ages["VEHICLE_SPEED"] < 0.5, out
+    status = next(line for line in out.splitlines() if line.startswith("ESTIMATOR_STATUS"))
+    assert re.search(r"\b(OK|STOPPED|STARTING|DEGRADED) (no faults|[a-z ,]+) \(complementary\)", status), status
 
 
 def test_text_spy_warns_when_a_channel_is_slow_or_silent(bus_url):
