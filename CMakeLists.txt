@@ -1,5 +1,10 @@
 cmake_minimum_required(VERSION 3.20)
-project(roadprofile VERSION 0.1.0 LANGUAGES CXX)
+# The version, in one place: python/pyproject.toml (the Python package's), read here for the C++
+# commands' --version.
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/python/pyproject.toml RP_VERSION_LINE REGEX "^version = \"[0-9.]+\"")
+string(REGEX MATCH "[0-9]+\\.[0-9]+\\.[0-9]+" RP_VERSION "${RP_VERSION_LINE}")
+project(roadprofile VERSION ${RP_VERSION} LANGUAGES CXX)
+add_compile_definitions(RP_VERSION="${PROJECT_VERSION}")
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -18,6 +23,8 @@ find_package(Ceres REQUIRED)
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 find_package(OpenCVCoreImgproc REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED CONFIG)
+find_package(nlohmann_json 3 REQUIRED CONFIG)
 find_package(GTest REQUIRED)
 find_package(Java 11 REQUIRED COMPONENTS Development)
 include(UseJava)

@@ -53,14 +53,14 @@ add_library(rp_estimator_node STATIC estimator/message_codec.cpp estimator/estim
             estimator/channel_socket_filter.cpp estimator/log_file_check.cpp estimator/output_file.cpp)
 target_link_libraries(rp_estimator_node PUBLIC rp_core roadprofile_lcmtypes lcm)
 add_executable(roadprofile-estimator estimator/main.cpp)
-target_link_libraries(roadprofile-estimator PRIVATE rp_estimator_node rp_config lcm)
+target_link_libraries(roadprofile-estimator PRIVATE rp_estimator_node rp_config lcm CLI11::CLI11)
 target_compile_definitions(roadprofile-estimator PRIVATE RP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Calibration of laser geometry (Ceres, OpenCV for the coarse alignment).
 add_library(rp_calibrate STATIC calibrate/calibration_data.cpp calibrate/calibrator.cpp)
 target_link_libraries(rp_calibrate PUBLIC rp_core rp_config rp_estimator_node Ceres::ceres OpenCV::core_imgproc lcm)
 add_executable(roadprofile-calibrate calibrate/main.cpp)
-target_link_libraries(roadprofile-calibrate PRIVATE rp_calibrate rp_config)
+target_link_libraries(roadprofile-calibrate PRIVATE rp_calibrate rp_config CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(roadprofile-calibrate PRIVATE RP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Benchmarks (separate from the tests).

@@ -20,7 +20,7 @@ def main():
     out_l.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "d.lcmlog"
-        subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", str(log), "--road", "bump",
+        subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--output", str(log), "--road", "bump",
                         "--bump-at-m", "3", "--speed-kph", "30", "--duration-s", "1.5", "--seed", "5"], check=True)
         events = [e for e in lcm.EventLog(str(log), "r") if e.channel in CHANNELS]
     for n, (a, b) in enumerate([(0, 120), (120, 600), (600, 1400)]):

@@ -2,9 +2,9 @@
 // estimate, encode), as fast as possible, without a log on disk. Prints resident memory and time
 // per message near the start and at the end, the range of the heave and pitch estimates, and any
 // non-finite output. A simple flat-ish road (sines) and noisy sensors at the paper's rates.
-// With --log PATH it writes the same data as an LCM log to PATH instead (6.2 GB for 24 h), for
+// With --output PATH it writes the same data as an LCM log to PATH instead (6.2 GB for 24 h), for
 // roadprofile-estimator --replay: the same soak through the real binary and its log I/O.
-//   rp-soak [--hours 24] [--log PATH]
+//   rp-soak [--hours 24] [--output PATH]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -46,14 +46,14 @@ int main(int argc, char** argv) {
   std::string log_path;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if ((a == "--hours" || a == "--log") && i + 1 >= argc) {
+    if ((a == "--hours" || a == "--output" || a == "-o") && i + 1 >= argc) {
       std::fprintf(stderr, "rp-soak: %s needs a value\n", a.c_str());
       return 2;
     }
     if (a == "--hours") hours = std::atof(argv[++i]);
-    else if (a == "--log") log_path = argv[++i];
+    else if (a == "--output" || a == "-o") log_path = argv[++i];
     else {
-      std::fprintf(stderr, "usage: rp-soak [--hours 24] [--log PATH]\n");
+      std::fprintf(stderr, "usage: rp-soak [--hours 24] [-o|--output PATH]\n");
       return a == "--help" || a == "-h" ? 0 : 2;
     }
   }

@@ -10,6 +10,9 @@
 #include <utility>
 #include <vector>
 
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
 #include "calibrate/calibrator.hpp"
 #include "calibrate/laser2_residual.hpp"
 #include "config/config_loader.hpp"
@@ -20,32 +23,19 @@ using namespace roadprofile::calib;
 
 namespace {
 
-const char* kUsage = R"(usage: roadprofile-calibrate [options] LOG [LOG ...]
-
-Finds the geometry of a laser (by default the config's second) that makes its compensated profile
+const char* kAbout = R"(Finds the geometry of a laser (by default the config's second) that makes its compensated profile
 agree with the reference laser's (the first), which sees the same road a moment earlier or later.
 Give one or more logs of driving over a bump; passes at different speeds also determine the time
-offset between the laser stream and the IMU.
+offset between the laser stream and the IMU.)";
 
-options:
-  --config FILE          YAML config with the nominal geometry and its uncertainties
-                         (default: config/paper_halfcar.yaml of this checkout)
-  --output-config FILE   write the calibrated config here (default: calibrated.yaml)
-  --summary FILE         also write the summary here
-  --csv FILE             profiles before/after, for `roadprofile plot-calibration`
-  --json FILE            the result as JSON (values, 1-sigma, correlation, residuals)
-  --laser ID             the laser to calibrate (default: the config's second)
-  --no-time-offset       never solve the time offset
-  --quiet                no progress
-  --help                 this text
-
+const char* kFooter = R"(
 The calibrated config is the input config with only the solved values and their 1-sigma changed
-(its comments and other sections kept). Every output is written whole or not at all, and none may be an input.
+(its comments and other sections kept). Every output is written whole or not at all, and none may
+be an input.
 
 Exit codes: 0 calibrated; 1 an output could not be written (one line names it and why); 2 refused
 (one line says why: no bump, a standing car, a laser invalid throughout, too few samples, no
-convergence, an unreadable log, an output that is an input) or bad arguments.
-)";
+convergence, an unreadable log, an output that is an input) or bad arguments.)";
 
 int refuse(const std::string& why) {
   std::cerr << "roadprofile-calibrate: refused: " << why << "\n";
@@ -59,26 +49,32 @@ int main(int argc, char** argv) {
   std::string out_config = "calibrated.yaml", summary_path, csv_path, json_path, laser_id;
   std::vector<std::string> logs;
   CalibrationOptions opt;
-  bool quiet = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) { std::cerr << "roadprofile-calibrate: " << a << " needs a value\n"; std::exit(2); }
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") { std::cout << kUsage; return 0; }
-    else if (a == "--config") config_path = value();
-    else if (a == "--output-config") out_config = value();
-    else if (a == "--summary") summary_path = value();
-    else if (a == "--csv") csv_path = value();
-    else if (a == "--json") json_path = value();
-    else if (a == "--laser") laser_id = value();
-    else if (a == "--no-time-offset") opt.solve_time_offset = false;
-    else if (a == "--quiet") quiet = true;
-    else if (!a.empty() && a[0] == '-') { std::cerr << "roadprofile-calibrate: unknown option " << a << "\n" << kUsage; return 2; }
-    else logs.push_back(a);
+  bool quiet = false, no_time_offset = false;
+  CLI::App app{kAbout, "roadprofile-calibrate"};
+  app.footer(kFooter);
+  app.set_version_flag("--version", std::string("roadprofile-calibrate ") + RP_VERSION);
+  app.add_option("logs", logs, "logs of drives over a bump (LCM logs of the car's sensors)")->type_name("LOG");
+  app.add_option("-c,--config", config_path, "YAML config with the nominal geometry and its uncertainties\n"
+                                            "(default: config/paper_halfcar.yaml of this checkout)")->type_name("FILE");
+  app.add_option("-o,--output", out_config, "write the calibrated config here (default: calibrated.yaml)")->type_name("FILE");
+  app.add_option("--summary", summary_path, "also write the summary here")->type_name("FILE");
+  app.add_option("--csv", csv_path, "profiles before/after, for `roadprofile plot-calibration`")->type_name("FILE");
+  app.add_option("--json", json_path, "the result as JSON (values, 1-sigma, correlation, residuals)")->type_name("FILE");
+  app.add_option("--laser", laser_id, "the laser to calibrate (default: the config's second)")->type_name("ID");
+  app.add_flag("--no-time-offset", no_time_offset, "never solve the time offset");
+  app.add_flag("-q,--quiet", quiet, "no progress");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    std::cerr << "roadprofile-calibrate: " << e.what() << " (see --help)\n";
+    return 2;
   }
-  if (logs.empty()) { std::cerr << kUsage; return 2; }
+  opt.solve_time_offset = !no_time_offset;
+  if (logs.empty()) {
+    std::cerr << "roadprofile-calibrate: give one or more LOG files of drives over a bump (see --help)\n";
+    return 2;
+  }
   // No output may be one of the inputs (a failed or finished run would have replaced it).
   for (const std::string& out : {out_config, summary_path, csv_path, json_path}) {
     if (out.empty()) continue;
@@ -154,22 +150,18 @@ int main(int argc, char** argv) {
   std::vector<std::pair<std::string, std::string>> files = {{out_config, config_text}};
   if (!summary_path.empty()) files.emplace_back(summary_path, text + offset_line);
   if (!json_path.empty()) {
-    auto arr = [&](const auto& a) {
-      std::string out = "[";
-      for (size_t i = 0; i < a.size(); ++i) out += (i ? ", " : "") + std::to_string(a[i]);
-      return out + "]";
-    };
-    std::ostringstream j;
-    j.precision(12);
-    j << "{\"nominal\": [" << r.nominal[0] << ", " << r.nominal[1] << ", " << r.nominal[2] << ", " << r.nominal[3] << "],\n"
-      << " \"solved\": [" << r.solved[0] << ", " << r.solved[1] << ", " << r.solved[2] << ", " << r.solved[3] << "],\n"
-      << " \"sigma\": [" << r.sigma[0] << ", " << r.sigma[1] << ", " << r.sigma[2] << ", " << r.sigma[3] << "],\n"
-      << " \"units\": [\"rad\", \"m\", \"m\", \"s\"],\n"
-      << " \"correlation\": " << arr(r.correlation) << ",\n"
-      << " \"time_offset_solved\": " << (r.time_offset_solved ? "true" : "false") << ",\n"
-      << " \"rms_before_mm\": " << r.rms_before_mm << ", \"rms_after_mm\": " << r.rms_after_mm << ",\n"
-      << " \"samples_used\": " << r.samples_used << ", \"iterations\": " << r.iterations << "}\n";
-    files.emplace_back(json_path, j.str());
+    nlohmann::json j;
+    j["nominal"] = r.nominal;
+    j["solved"] = r.solved;
+    j["sigma"] = r.sigma;
+    j["units"] = {"rad", "m", "m", "s"};
+    j["correlation"] = r.correlation;
+    j["time_offset_solved"] = r.time_offset_solved;
+    j["rms_before_mm"] = r.rms_before_mm;
+    j["rms_after_mm"] = r.rms_after_mm;
+    j["samples_used"] = r.samples_used;
+    j["iterations"] = r.iterations;
+    files.emplace_back(json_path, j.dump(1) + "\n");
   }
   if (!csv_path.empty()) {
     std::ostringstream f;

@@ -17,6 +17,8 @@
 #include "config/config_loader.hpp"
 #include "estimator/channel_socket_filter.hpp"
 #include "estimator/log_file_check.hpp"
+#include <CLI/CLI.hpp>
+
 #include "estimator/offline_travel.hpp"
 #include "estimator/output_file.hpp"
 #include "estimator/estimator_node.hpp"
@@ -28,43 +30,16 @@ namespace {
 std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop = true; }
 
-const char* kUsage = R"(usage: roadprofile-estimator [options]
-
-Estimates the road profile from laser height sensors, IMU, corner accelerometers and GPS speed.
+const char* kAbout = R"(Estimates the road profile from laser height sensors, IMU, corner accelerometers and GPS speed.
 
 Live (default): subscribes to the sensor channels of the config on LCM and publishes ROAD_PROFILE
 (every laser sample), ROAD_PREVIEW (estimator.preview_rate_hz) and ESTIMATOR_STATUS (1 Hz).
 Replay: processes a log as fast as possible and writes a new log with the input channels copied
-through and the outputs added.
+through and the outputs added.)";
 
-options:
-  --config FILE        YAML config (default: config/paper_halfcar.yaml of this checkout)
-  --mode MODE          override estimator.mode: kalman, complementary or paper
-  --lcm-url URL        LCM URL (default: $LCM_DEFAULT_URL as for LCM's own tools, else the config's
-                       estimator.lcm_url: udpm on loopback with ttl=0)
-  --queue N            receive queue capacity per channel (default 2000 messages = 10 s at 200 Hz)
-  --cpu N|any          live: run on CPU core N only (with LCM's receive thread), so that each
-                       message's hand-over between the two threads stays on one core (about a
-                       fifth less CPU time than letting them wake each other across cores).
-                       Default: both threads stay on the core the process starts on; any: no
-                       pinning at all (if other heavy work shares that core)
-  --no-socket-filter   live: let every packet on the bus wake the process, as LCM alone does
-                       (default: a kernel filter on LCM's receive socket passes only the input
-                       channels; our own outputs and other traffic are dropped before queueing)
-  --replay IN.lcmlog   replay this log instead of running live
-  --output OUT.lcmlog  where replay writes (required with --replay; never the input)
-  --offline            with --replay: post-processing that may use future samples.
-                       Mode kalman: every road point (height and position) from the Rauch-Tung-
-                       Striebel smoother of the filter, each with at least --offline-lag-s of
-                       later data (all of it in a drive under twice that); memory about 2.4 MB
-                       per second of lag (50 MB by default) whatever the log's length.
-                       Mode complementary: reads the log twice; speed and distance come from a
-                       smoother over the whole log, heights stay causal (70 MB per hour of log).
-  --offline-lag-s S    mode kalman --offline: the least later data each point is smoothed with
-                       (default 20 s)
-  --quiet              no progress or summary on stderr
-  --help               this text
-)";
+const char* kFooter = R"(
+Exit codes: 0 done; 1 an output could not be written or LCM could not be opened; 2 a bad
+argument, config or input log (one line says which and why).)";
 
 std::string default_config() {
   char exe[4096];
@@ -268,38 +243,52 @@ int live(const SystemConfig& config, const std::string& url, int queue, int cpu,
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_path, mode, url, replay_in, replay_out;
+  std::string config_path, mode, url, replay_in, replay_out, cpu_text;
   int queue = 2000, cpu = kStartCore;
-  bool quiet = false, offline = false, socket_filter = true;
+  bool quiet = false, offline = false, no_socket_filter = false;
   double lag_s = 20.0;  // mode kalman offline: each point smoothed with at least this much later data
-  std::string lag_text;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](const char* name) -> std::string {
-      if (i + 1 >= argc) { std::cerr << "roadprofile-estimator: " << name << " needs a value\n" << kUsage; std::exit(2); }
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") { std::cout << kUsage; return 0; }
-    else if (a == "--config") config_path = value("--config");
-    else if (a == "--mode") mode = value("--mode");
-    else if (a == "--lcm-url") url = value("--lcm-url");
-    else if (a == "--queue") queue = std::atoi(value("--queue").c_str());
-    else if (a == "--cpu") {
-      const std::string v = value("--cpu");
-      char* end = nullptr;
-      cpu = v == "any" ? kNoPinning : static_cast<int>(std::strtol(v.c_str(), &end, 10));
-      if (cpu != kNoPinning && (v.empty() || *end || cpu < 0 || cpu >= CPU_SETSIZE)) {
-        std::cerr << "roadprofile-estimator: --cpu needs a core number (0 to nproc - 1) or any, got '" << v << "'\n";
-        return 2;
-      }
+  CLI::App app{kAbout, "roadprofile-estimator"};
+  app.footer(kFooter);
+  app.set_version_flag("--version", std::string("roadprofile-estimator ") + RP_VERSION);
+  app.add_option("-c,--config", config_path, "YAML config (default: config/paper_halfcar.yaml of this checkout)")->type_name("FILE");
+  app.add_option("--mode", mode, "override estimator.mode: kalman, complementary or paper")->type_name("MODE");
+  app.add_option("--lcm-url", url, "LCM URL (default: $LCM_DEFAULT_URL as for LCM's own tools, else the config's\n"
+                                    "estimator.lcm_url: udpm on loopback with ttl=0)")->type_name("URL");
+  app.add_option("--queue", queue, "receive queue capacity per channel (default 2000 messages = 10 s at 200 Hz)")
+      ->check(CLI::PositiveNumber)->type_name("N");
+  app.add_option("--cpu", cpu_text, "live: run on CPU core N only (with LCM's receive thread), so that each\n"
+                                     "message's hand-over between the two threads stays on one core.\n"
+                                     "Default: the core the process starts on; any: no pinning at all")->type_name("N|any");
+  app.add_flag("--no-socket-filter", no_socket_filter,
+               "live: let every packet on the bus wake the process, as LCM alone does (default: a\n"
+               "kernel filter on LCM's receive socket passes only the input channels)");
+  app.add_option("--replay", replay_in, "replay this log instead of running live")->type_name("LOG");
+  app.add_option("-o,--output", replay_out, "where replay writes (required with --replay; never the input)")->type_name("LOG");
+  app.add_flag("--offline", offline,
+               "with --replay: post-processing that may use future samples.\n"
+               "Mode kalman: every road point (height and position) from the Rauch-Tung-Striebel\n"
+               "smoother of the filter, each with at least --offline-lag-s of later data; memory about\n"
+               "2.4 MB per second of lag whatever the log's length. Mode complementary: reads the log\n"
+               "twice; speed and distance from a smoother over the whole log, heights causal");
+  app.add_option("--offline-lag-s", lag_s, "mode kalman --offline: the least later data each point is smoothed\n"
+                                          "with, in seconds (default 20)")
+      ->check(CLI::Range(0.5, 600.0))->type_name("S");
+  app.add_flag("-q,--quiet", quiet, "no progress or summary on stderr");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    std::cerr << "roadprofile-estimator: " << e.what() << " (see --help)\n";
+    return 2;
+  }
+  const bool socket_filter = !no_socket_filter;
+  if (!cpu_text.empty()) {
+    char* end = nullptr;
+    cpu = cpu_text == "any" ? kNoPinning : static_cast<int>(std::strtol(cpu_text.c_str(), &end, 10));
+    if (cpu != kNoPinning && (*end || cpu < 0 || cpu >= CPU_SETSIZE)) {
+      std::cerr << "roadprofile-estimator: --cpu needs a core number (0 to nproc - 1) or any, got '" << cpu_text << "'\n";
+      return 2;
     }
-    else if (a == "--replay") replay_in = value("--replay");
-    else if (a == "--output") replay_out = value("--output");
-    else if (a == "--quiet") quiet = true;
-    else if (a == "--offline") offline = true;
-    else if (a == "--offline-lag-s") lag_text = value("--offline-lag-s");
-    else if (a == "--no-socket-filter") socket_filter = false;
-    else { std::cerr << "roadprofile-estimator: unknown option " << a << "\n" << kUsage; return 2; }
   }
   SystemConfig config;
   try {
@@ -311,15 +300,6 @@ int main(int argc, char** argv) {
   if (!mode.empty() && !parse_estimator_mode(mode, &config.estimator.mode)) {
     std::cerr << "roadprofile-estimator: --mode must be kalman, complementary or paper, got '" << mode << "'\n";
     return 2;
-  }
-  if (queue < 1) { std::cerr << "roadprofile-estimator: --queue must be positive\n"; return 2; }
-  if (!lag_text.empty()) {
-    char* end = nullptr;
-    lag_s = std::strtod(lag_text.c_str(), &end);
-    if (*end || !(lag_s >= 0.5 && lag_s <= 600.0)) {
-      std::cerr << "roadprofile-estimator: --offline-lag-s needs seconds from 0.5 to 600, got '" << lag_text << "'\n";
-      return 2;
-    }
   }
   if (offline && replay_in.empty()) {
     std::cerr << "roadprofile-estimator: --offline needs --replay IN.lcmlog (live data has no future samples)\n";

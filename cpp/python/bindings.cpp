@@ -52,6 +52,7 @@ void bind_estimator(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "roadprofile C++ core: config loader and estimator core";
+  m.attr("__version__") = RP_VERSION;  // python/pyproject.toml, through CMake
   py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
   m.def("read_yaml", [](const std::string& path) {
     try {

@@ -3,17 +3,20 @@ residuals, from the CSV that roadprofile-calibrate --csv writes."""
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 import numpy as np
 
+from roadprofile.cli_common import HelpFormatter, add_moved, add_version
+
 
 def add_parser(sub):
     p = sub.add_parser("plot-calibration", help="plot a calibration (profiles before/after, residuals)",
-                       description=__doc__)
+                       description=__doc__, formatter_class=HelpFormatter)
     p.add_argument("csv", help="the CSV from roadprofile-calibrate --csv")
-    p.add_argument("--out", default=None, help="PNG to write (default: CSV name with .png)")
+    add_version(p, "roadprofile plot-calibration")
+    p.add_argument("-o", "--output", default=None, metavar="PNG", help="the figure (default: CSV name with .png)")
+    add_moved(p, "--out", "-o/--output")
     p.add_argument("--window-m", type=float, default=1.5, help="half-width around the bump to show")
     p.set_defaults(run=run)
     return p
@@ -66,7 +69,7 @@ def run(args) -> int:
         axr.set_xlabel("distance along the path [m]")
     fig.suptitle("Laser calibration: laser 2's profile against laser 1's, before and after")
     fig.tight_layout()
-    out = args.out or args.csv.rsplit(".", 1)[0] + ".png"
+    out = args.output or args.csv.rsplit(".", 1)[0] + ".png"
     from roadprofile.outputs import save_figure
     save_figure(fig, out, dpi=120)
     print(out)

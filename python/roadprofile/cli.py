@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
+    from roadprofile.cli_common import OneLineParser
+    parser = OneLineParser(
         prog="roadprofile",
         description="Road profile from laser height sensors: simulated plant, plots, spy.",
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    from roadprofile.cli_common import add_version
+    add_version(parser, "roadprofile")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     from roadprofile import calib_plot, demo, plot_cli, sim_cli, spy
     sim_cli.add_parser(sub)
     plot_cli.add_parser(sub)

@@ -8,7 +8,6 @@ Every child runs in its own process group and is stopped on exit, Ctrl-C or fail
 
 from __future__ import annotations
 
-import argparse
 import os
 import signal
 import subprocess
@@ -16,16 +15,21 @@ import sys
 import time
 from pathlib import Path
 
+from roadprofile.cli_common import HelpFormatter, add_moved, add_version
 from roadprofile.lcm_util import binary, isolated_url, lcm_env, real_lcm_binary, repo_root
 
 
 def add_parser(sub):
     p = sub.add_parser("demo", help="plant + estimator live on LCM, a log, plots and the accuracy summary",
-                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", default=str(repo_root() / "out" / "demo"), help="output folder (default: out/demo)")
+                       description=__doc__, formatter_class=HelpFormatter)
+    add_version(p, "roadprofile demo")
+    p.add_argument("-o", "--output", default=str(repo_root() / "out" / "demo"), metavar="FOLDER",
+                   help="output folder (default: out/demo)")
+    add_moved(p, "--out", "-o/--output")
     p.add_argument("--speed-kph", type=float, default=30.0, help="speed over the paper's bump (default 30)")
-    p.add_argument("--rate", type=float, default=1.0, help="times faster than real time (default 1)")
-    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--speed", type=float, default=1.0, help="times faster than real time (default 1)")
+    add_moved(p, "--rate", "--speed")
+    p.add_argument("--seed", type=int, default=1, help="random seed of the drive (default 1)")
     p.set_defaults(run=run)
     return p
 
@@ -61,7 +65,7 @@ class Supervisor:
 def run(args) -> int:
     from roadprofile.outputs import OutputError, output_folder, write_output
     try:
-        out = output_folder(args.out)
+        out = output_folder(args.output)
     except OutputError as exc:
         print(f"[demo] error: {exc}", file=sys.stderr)
         return 1
@@ -78,7 +82,7 @@ def run(args) -> int:
                 raise RuntimeError(f"{name} exited at start (code {p.returncode})")
         plant = sup.start("plant", [sys.executable, "-m", "roadprofile.cli", "sim", "--lcm-url", url, "--road", "bump",
                                     "--bump-at-m", str(bump_at), "--speed-kph", str(args.speed_kph),
-                                    "--rate", str(args.rate), "--seed", str(args.seed)])
+                                    "--speed", str(args.speed), "--seed", str(args.seed)])
         if plant.wait() != 0:
             raise RuntimeError(f"the plant failed (code {plant.returncode})")
         time.sleep(0.5)  # let the last messages through

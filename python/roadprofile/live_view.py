@@ -1,5 +1,5 @@
 """`roadprofile plot --live`: the last seconds of the raw and compensated profiles and the preview,
-redrawn at 10 Hz or more, for the in-car screen during tests. Headless (no display, or --save),
+redrawn at 10 Hz or more, for the in-car screen during tests. Headless (no display, or -o FILE),
 it draws into a PNG instead."""
 
 from __future__ import annotations
@@ -16,13 +16,19 @@ from roadprofile.lcm_util import DecodeError, decode_any
 class LiveBuffers:
     """The last `seconds` of ROAD_PROFILE per laser and the newest ROAD_PREVIEW."""
 
-    def __init__(self, seconds: float):
+    def __init__(self, seconds: float, profile_channel: str = "ROAD_PROFILE", preview_channel: str = "ROAD_PREVIEW"):
         self.seconds = seconds
         self.profile: dict[str, deque] = {}
         self.preview = None
         self.frames = 0
+        self.messages = 0        # every message on the bus, drawn or not
+        self.behind_frames = 0   # frames after which messages were still waiting
+        self.channels = (profile_channel, preview_channel)
 
     def on_message(self, channel, data):
+        self.messages += 1
+        if channel not in self.channels:
+            return  # counted, not drawn: decoding every sensor message would cost the frame rate
         try:
             m = decode_any(data)
         except DecodeError:
@@ -35,6 +41,15 @@ class LiveBuffers:
                 q.popleft()
         elif name == "road_preview_t":
             self.preview = m
+
+
+def _drain(lc, budget_s: float) -> bool:
+    """Handles every message waiting, for at most budget_s; True if some were still waiting."""
+    t = time.monotonic()
+    while time.monotonic() - t < budget_s:
+        if lc.handle_timeout(0) <= 0:
+            return False
+    return True
 
 
 def _outside(ax, artists, check_x: bool) -> bool:
@@ -64,7 +79,7 @@ def _pad(ax, fraction: float = 0.25):
 def run_live(args) -> int:
     import matplotlib
     import os
-    headless = args.save is not None or not os.environ.get("DISPLAY")
+    headless = args.output is not None or not os.environ.get("DISPLAY")
     if headless:
         matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -72,30 +87,48 @@ def run_live(args) -> int:
     from roadprofile.config import Config
     from roadprofile.lcm_util import bus_url
     url = bus_url(args.lcm_url, Config().estimator["lcm_url"])
-    lc = lcm.LCM(url)
-    buf = LiveBuffers(args.seconds)
-    lc.subscribe(".*", buf.on_message)
+    # A full redraw stalls the view for about 100 ms, 200 messages at the paper's rates: ask for
+    # a receive buffer that holds a second of them (the kernel caps it at net.core.rmem_max).
+    listen = url
+    if url.startswith("udpm://") and "recv_buf_size" not in url:
+        listen = url + ("&" if "?" in url else "?") + "recv_buf_size=2097152"
+    lc = lcm.LCM(listen)
+    est = Config().estimator
+    buf = LiveBuffers(args.window_s, est["profile_channel"], est["preview_channel"])
+    # LCM queues 30 messages per subscription by default, 15 ms at the paper's rates: a redraw
+    # would drop the rest. Room for two seconds of them.
+    lc.subscribe(".*", buf.on_message).set_queue_capacity(4000)
+    print(f"live view: listening on {url} (Ctrl-C or closing the window stops)", file=sys.stderr, flush=True)
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 6))
     ax1.set_xlabel("time [s] (0 = now)")
     ax1.set_ylabel("road height [mm]")
-    ax1.set_xlim(-args.seconds, 0)
+    ax1.set_xlim(-args.window_s, 0)
     ax1.grid(alpha=0.3)
     ax2.set_xlabel("distance ahead of the front axle [m]")
     ax2.set_ylabel("preview [mm]")
     ax2.grid(alpha=0.3)
     (preview_line,) = ax2.plot([], [], color="tab:green", label="ROAD_PREVIEW")
-    fig.suptitle(f"roadprofile live on {url}")
     lines: dict[str, tuple] = {}
     t0 = time.monotonic()
     last = 0.0
     background = None  # the figure without its lines, while the axes' limits hold
+    frame_s = 1.0 / 15.0  # redraw at 15 Hz
+    shown_behind = False
+    title = fig.suptitle(f"roadprofile live on {url}")
     try:
         while args.duration_s is None or time.monotonic() - t0 < args.duration_s:
-            lc.handle_timeout(10)
-            now = time.monotonic()
-            if now - last < 1.0 / 15.0:  # redraw at 15 Hz
-                continue
-            last = now
+            # Every message that has come, for at most a frame's time; then wait for the next
+            # frame taking messages as they come. Still data waiting after a frame's time: the
+            # view is falling behind the bus, and says so.
+            behind = _drain(lc, frame_s)
+            while (rest := last + frame_s - time.monotonic()) > 0:
+                lc.handle_timeout(max(1, int(rest * 1000)))
+            last = time.monotonic()
+            if behind != shown_behind:
+                shown_behind = behind
+                title.set_text(f"roadprofile live on {url}" + ("  -  FALLING BEHIND" if behind else ""))
+                background = None  # the title is in the background: draw it again
+            buf.behind_frames += 1 if behind else 0
             # Update persistent lines; the whole figure is drawn again only when the axes' limits
             # must change (a full draw takes about 100 ms: too slow for 10 Hz), otherwise just the
             # lines over the saved background (blitting).
@@ -142,9 +175,11 @@ def run_live(args) -> int:
                 plt.pause(0.001)
     except KeyboardInterrupt:
         pass
-    if args.save:
+    if args.output:
         from roadprofile.outputs import save_figure
-        save_figure(fig, args.save, dpi=100)
-    print(f"live view: {buf.frames} frames in {time.monotonic() - t0:.1f} s "
-          f"({buf.frames / max(time.monotonic() - t0, 1e-9):.1f} Hz)", file=sys.stderr)
+        save_figure(fig, args.output, dpi=100)
+    dt = max(time.monotonic() - t0, 1e-9)
+    print(f"live view: {buf.frames} frames in {dt:.1f} s ({buf.frames / dt:.1f} Hz), {buf.messages} messages "
+          f"({buf.messages / dt:.0f}/s)" + (f", fell behind the bus after {buf.behind_frames} frames"
+                                            if buf.behind_frames else ", kept up with the bus"), file=sys.stderr)
     return 0

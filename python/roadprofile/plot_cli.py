@@ -2,25 +2,31 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
+
+from roadprofile.cli_common import HelpFormatter, add_moved, add_version
 
 
 def add_parser(sub):
     p = sub.add_parser("plot", help="plot a log (raw vs compensated, body motion, preview, status)",
-                       description="Writes PNG figures of a roadprofile log into a folder and, when the log "
-                                   "has SIM_TRUTH, prints the accuracy summary. With --live, shows the bus live.",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                       description="Writes PNG figures of a roadprofile log into a folder and, when the log has SIM_TRUTH,\n"
+                                   "prints the accuracy summary. With --live, shows the bus live.",
+                       formatter_class=HelpFormatter)
+    add_version(p, "roadprofile plot")
     p.add_argument("log", nargs="?", help="LCM log file (an estimator output, or a live recording)")
-    p.add_argument("--out", default=None, help="output folder (default: LOG's name + '_plots')")
+    p.add_argument("-o", "--output", default=None, metavar="PATH",
+                   help="the figures' folder (default: LOG's name + '_plots'); with --live, a PNG of the last "
+                        "frame, written when the view stops")
+    add_moved(p, "--out", "-o/--output")
+    add_moved(p, "--save", "-o/--output")
     p.add_argument("--pdf", action="store_true", help="also write PDF figures")
     p.add_argument("--bump-at-m", type=float, default=None, help="score a bump starting here (m)")
-    p.add_argument("--bump-length-m", type=float, default=0.35)
+    p.add_argument("--bump-length-m", type=float, default=0.35, help="length of that bump (m)")
     p.add_argument("--live", action="store_true", help="live view of the bus instead of a log")
     p.add_argument("--lcm-url", help="LCM URL for --live (default: $LCM_DEFAULT_URL, else estimator.lcm_url of the config)")
-    p.add_argument("--seconds", type=float, default=5.0, help="--live: how many seconds to show")
+    p.add_argument("--window-s", type=float, default=5.0, help="--live: how many seconds to show")
+    add_moved(p, "--seconds", "--window-s")
     p.add_argument("--duration-s", type=float, help="--live: stop after this long (default: until closed)")
-    p.add_argument("--save", help="--live: save the last frame to this PNG when stopping")
     p.set_defaults(run=run)
     return p
 
@@ -49,7 +55,7 @@ def run(args) -> int:
         print(f"roadprofile plot: note: {args.log} has no ROAD_PROFILE: replay it through "
               "build/bin/roadprofile-estimator --replay first for the compensated profile", file=sys.stderr)
     from roadprofile.plots import make_figures
-    out = args.out or str(args.log).rsplit(".", 1)[0] + "_plots"
+    out = args.output or str(args.log).rsplit(".", 1)[0] + "_plots"
     paths = make_figures(log, out, pdf=args.pdf)
     for p in paths:
         print(p)

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
+
+from roadprofile.cli_common import HelpFormatter, add_config, add_moved, add_quiet, add_version
 
 DEFAULT_START_UTIME = 1_700_000_000_000_000  # fixed for logs, so the same seed gives the same bytes
 
@@ -13,18 +14,21 @@ def add_parser(sub):
     from roadprofile.sim.scenario import add_scenario_arguments
     p = sub.add_parser(
         "sim", help="run the simulated half-car plant (live on LCM or into a log)",
-        description="Simulated half-car (the reference paper's Table 1) driving over a road, publishing "
-                    "LASER_1, LASER_2, IMU, CORNER_ACCEL, VEHICLE_SPEED and SIM_TRUTH as the real car does. "
-                    "Examples: 'roadprofile sim --road bump --speed-kph 30' (live), "
-                    "'roadprofile sim --road iso-C --speed-kph 50 --log c.lcmlog' (log file, as fast as possible).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument("--config", help="YAML config (default: config/paper_halfcar.yaml)")
-    p.add_argument("--log", metavar="FILE", help="write an LCM log file instead of publishing on the bus")
+        description="Simulated half-car (the reference paper's Table 1) driving over a road, publishing\n"
+                    "LASER_1, LASER_2, IMU, CORNER_ACCEL, VEHICLE_SPEED and SIM_TRUTH as the real car does.\n\n"
+                    "  roadprofile sim --road bump --speed-kph 30                  live, in real time\n"
+                    "  roadprofile sim --road iso-C --speed-kph 50 -o c.lcmlog     a log, as fast as possible",
+        formatter_class=HelpFormatter)
+    add_version(p, "roadprofile sim")
+    add_config(p)
+    p.add_argument("-o", "--output", metavar="FILE", help="write an LCM log file instead of publishing on the bus")
+    add_moved(p, "--log", "-o/--output (--log is for logs a tool reads)")
     p.add_argument("--lcm-url", help="LCM URL for live mode (default: $LCM_DEFAULT_URL, else estimator.lcm_url of the config)")
-    p.add_argument("--rate", type=float, default=1.0, help="live mode: times faster than real time")
+    p.add_argument("--speed", type=float, default=1.0, help="live mode: times faster than real time, as lcm-logplayer's --speed")
+    add_moved(p, "--rate", "--speed")
     p.add_argument("--ideal", action="store_true", help="turn every sensor imperfection off")
     p.add_argument("--start-utime", type=int, help="utime of the first sample (default: now live, fixed for logs)")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
+    add_quiet(p)
     add_scenario_arguments(p)
     p.set_defaults(run=run)
     return p
@@ -78,35 +82,35 @@ def run(args) -> int:
     from roadprofile.outputs import atomic_output
     from roadprofile.sim.events import BusPublisher, LogWriter
     try:
-        if args.log:
+        if args.output:
             start = args.start_utime if args.start_utime is not None else DEFAULT_START_UTIME
             t0 = time.monotonic()
             # The log appears under its name only when complete: a bad config, a full disk or
             # Ctrl-C leaves an older log there as it was.
-            with atomic_output(args.log) as tmp:
+            with atomic_output(args.output) as tmp:
                 writer = LogWriter(str(tmp))
                 try:
                     simulate(args, writer, start, progress=not args.quiet)
                 finally:
                     writer.close()
             if not args.quiet:
-                print(f"roadprofile sim: wrote {writer.count} events to {args.log} "
+                print(f"roadprofile sim: wrote {writer.count} events to {args.output} "
                       f"in {time.monotonic() - t0:.1f} s", file=sys.stderr)
             return 0
         from roadprofile.config import Config
         from roadprofile.lcm_util import bus_url
         url = bus_url(args.lcm_url, Config(args.config).estimator["lcm_url"])
         start = args.start_utime if args.start_utime is not None else int(time.time() * 1e6)
-        pub = BusPublisher(url, args.rate, start)
+        pub = BusPublisher(url, args.speed, start)
         if not args.quiet:
-            print(f"roadprofile sim: publishing on {url} at {args.rate:g}x real time (Ctrl-C stops)", file=sys.stderr)
+            print(f"roadprofile sim: publishing on {url} at {args.speed:g}x real time (Ctrl-C stops)", file=sys.stderr)
         simulate(args, pub, start, progress=not args.quiet)
         return 0
     except KeyboardInterrupt:
         return 130
     except OSError as exc:
         # A write error names the file (OutputError) or carries it in its filename.
-        where = f"{args.log}: " if args.log and not str(exc).startswith("cannot write") else ""
+        where = f"{args.output}: " if args.output and not str(exc).startswith("cannot write") else ""
         print(f"roadprofile sim: error: {where}{exc.strerror if where and exc.strerror else exc}", file=sys.stderr)
         return 1
     except (ValueError, RuntimeError) as exc:

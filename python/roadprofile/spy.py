@@ -9,7 +9,6 @@
 
 from __future__ import annotations
 
-import argparse
 import os
 import signal
 import subprocess
@@ -17,18 +16,20 @@ import sys
 import time
 from collections import deque
 
+from roadprofile.cli_common import HelpFormatter, add_config, add_version
 from roadprofile.lcm_util import DecodeError, bus_url, decode_any, isolated_url, lcm_env, real_lcm_binary, types_jar
 
 
 def add_parser(sub):
     p = sub.add_parser("spy", help="watch the bus: lcm-spy with our types, or a terminal table (--text)",
-                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       description=__doc__, formatter_class=HelpFormatter)
     p.add_argument("--text", action="store_true", help="terminal table instead of the lcm-spy window")
     p.add_argument("--log", metavar="FILE", help="spy on a recorded log (played with lcm-logplayer)")
     p.add_argument("--lcm-url", help="LCM URL (default: $LCM_DEFAULT_URL, else estimator.lcm_url of the config)")
-    p.add_argument("--config", help="config with the expected channel rates (default: the paper's)")
+    add_version(p, "roadprofile spy")
+    add_config(p, "config with the expected channel rates")
     p.add_argument("--duration-s", type=float, help="--text: stop after this long and print the table once")
-    p.add_argument("--speed", type=float, default=1.0, help="--log: playback speed")
+    p.add_argument("--speed", type=float, default=1.0, help="--log: playback speed, times real time (lcm-logplayer's --speed)")
     p.set_defaults(run=run)
     return p
 
@@ -140,7 +141,8 @@ def run_text(url: str, expected: dict, duration_s: float | None) -> int:
               "or see LCM's lcm_create docs)", file=sys.stderr)
         return 2
     table = ChannelTable(expected)
-    lc.subscribe(".*", lambda ch, data: table.on_message(ch, data, time.monotonic()))
+    # Room for two seconds of the bus (LCM's default is 30 messages per subscription, 15 ms).
+    lc.subscribe(".*", lambda ch, data: table.on_message(ch, data, time.monotonic())).set_queue_capacity(4000)
     t0 = last_draw = time.monotonic()
     interactive = sys.stdout.isatty() and duration_s is None
     try:

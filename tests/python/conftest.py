@@ -35,7 +35,7 @@ def sim_log(tmp_path_factory):
     def make(name, *args):
         if name not in cache:
             path = base / f"{name}.lcmlog"
-            subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", str(path), *args],
+            subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--output", str(path), *args],
                            check=True)
             cache[name] = path
         return cache[name]

@@ -30,7 +30,7 @@ def perturbed(tmp_path_factory, root):
 
 def calibrate(bin_dir, config, logs, tmp_path, *extra):
     out = tmp_path / "cal.json"
-    r = subprocess.run([str(bin_dir / "roadprofile-calibrate"), "--quiet", "--config", str(config), "--output-config",
+    r = subprocess.run([str(bin_dir / "roadprofile-calibrate"), "--quiet", "--config", str(config), "--output",
                         str(tmp_path / "calibrated.yaml"), "--json", str(out), *extra, *map(str, logs)],
                        capture_output=True, text=True, env=lcm_env())
     return r, (json.loads(out.read_text()) if r.returncode == 0 else None)
@@ -96,7 +96,7 @@ def test_the_calibrated_config_carries_the_imus_mounting_pitch_as_x_acceleromete
         logs = []
         for v in ("20", "40"):
             logs.append(tmp_path / f"mis{deg}_{v}.lcmlog")
-            subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", str(plant), "--log",
+            subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", str(plant), "--output",
                             str(logs[-1]), "--road", "bump", "--speed-kph", v, "--seed", "3"], check=True)
         out = tmp_path / f"cal{deg}"
         out.mkdir()
@@ -111,7 +111,7 @@ def test_the_calibrated_config_carries_the_imus_mounting_pitch_as_x_acceleromete
 
 def test_one_pass_holds_the_time_offset_and_says_so(bin_dir, sim_log, perturbed, tmp_path):
     logs = [sim_log("cal20_31", "--road", "bump", "--speed-kph", "20", "--seed", "31")]
-    r = subprocess.run([str(bin_dir / "roadprofile-calibrate"), "--config", str(perturbed), "--output-config",
+    r = subprocess.run([str(bin_dir / "roadprofile-calibrate"), "--config", str(perturbed), "--output",
                         str(tmp_path / "c.yaml"), *map(str, logs)], capture_output=True, text=True, env=lcm_env())
     assert r.returncode == 0
     assert "held at the config value" in r.stdout
@@ -129,7 +129,7 @@ def _rewrite(src, dst, fn):
 def test_refusals_give_one_line_and_exit_code_2(bin_dir, sim_log, perturbed, tmp_path):
     def refused(logs):
         r = subprocess.run([str(bin_dir / "roadprofile-calibrate"), "--quiet", "--config", str(perturbed),
-                            "--output-config", str(tmp_path / "x.yaml"), *map(str, logs)],
+                            "--output", str(tmp_path / "x.yaml"), *map(str, logs)],
                            capture_output=True, text=True, env=lcm_env())
         lines = [l for l in r.stderr.splitlines() if "refused" in l]
         assert r.returncode == 2 and len(lines) == 1, r.stderr

@@ -162,7 +162,7 @@ def test_the_status_reports_the_x_accelerometer_offset_the_speed_filter_learnt(b
     for deg in (0.0, 1.0):
         plant = imu_pitched_plant_config(root, tmp_path, deg)
         log, out = tmp_path / f"mis{deg}.lcmlog", tmp_path / f"mis{deg}.out.lcmlog"
-        subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", str(plant), "--log",
+        subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", str(plant), "--output",
                         str(log), "--road", "bump", "--speed-kph", "30", "--duration-s", "20", "--seed", "3"], check=True)
         assert replay(bin_dir, log, out).returncode == 0
         status = [decode_any(e.data) for e in lcm.EventLog(str(out), "r")

@@ -94,7 +94,7 @@ def test_replay_into_a_folder_that_cannot_be_made_fails_in_one_line(bin_dir, sim
 def test_sim_with_a_bad_config_keeps_the_log_it_would_replace(tmp_path, old_output):
     bad = tmp_path / "typo.yaml"
     bad.write_text("vehicel: {}\n")
-    r = _run([sys.executable, "-m", "roadprofile.cli", "sim", "--config", bad, "--log", old_output, "--road", "bump"])
+    r = _run([sys.executable, "-m", "roadprofile.cli", "sim", "--config", bad, "--output", old_output, "--road", "bump"])
     assert r.returncode == 2
     _one_line(r, "typo.yaml")
     assert old_output.read_bytes() == OLD
@@ -102,7 +102,7 @@ def test_sim_with_a_bad_config_keeps_the_log_it_would_replace(tmp_path, old_outp
 
 
 def test_sim_onto_a_full_disk_keeps_the_log_it_would_replace(old_output):
-    r = _run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", old_output, "--road", "bump"],
+    r = _run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--output", old_output, "--road", "bump"],
              preexec_fn=_small_file_limit)
     assert r.returncode == 1
     _one_line(r, str(old_output))
@@ -120,12 +120,12 @@ def test_calibration_refuses_to_write_over_its_config(bin_dir, root, tmp_path, b
     cfg.write_text((root / "config" / "paper_halfcar.yaml").read_text())
     before = cfg.read_bytes()
     for out in (cfg, tmp_path / "." / "mine.yaml"):
-        r = _run([bin_dir / "roadprofile-calibrate", "--quiet", "--config", cfg, "--output-config", out, *bump_logs])
+        r = _run([bin_dir / "roadprofile-calibrate", "--quiet", "--config", cfg, "--output", out, *bump_logs])
         assert r.returncode == 2
         _one_line(r, "input config")
         assert cfg.read_bytes() == before
     r = _run([bin_dir / "roadprofile-calibrate", "--quiet", "--config", cfg, "--csv", bump_logs[0],
-              "--output-config", tmp_path / "c.yaml", *bump_logs])
+              "--output", tmp_path / "c.yaml", *bump_logs])
     assert r.returncode == 2
     _one_line(r, "input log")
 
@@ -135,7 +135,7 @@ def test_calibrated_config_is_the_input_with_only_the_calibrated_values_changed(
     cfg = tmp_path / "mine.yaml"
     cfg.write_text(src)
     out = tmp_path / "calibrated.yaml"
-    r = _run([bin_dir / "roadprofile-calibrate", "--quiet", "--config", cfg, "--output-config", out, *bump_logs])
+    r = _run([bin_dir / "roadprofile-calibrate", "--quiet", "--config", cfg, "--output", out, *bump_logs])
     assert r.returncode == 0, r.stderr
     new = out.read_text().splitlines()
     header = [line for line in new[:40] if line.startswith("# Calibrated by") or line.startswith("#   ")]
@@ -149,7 +149,7 @@ def test_calibrated_config_is_the_input_with_only_the_calibrated_values_changed(
     assert "beam_angle_from_vertical_deg" in changed
     # Every comment and the plant's section are still there: the plant runs from it.
     assert [line for line in body if line.lstrip().startswith("#")] == [line for line in old if line.lstrip().startswith("#")]
-    r = _run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", out, "--log", tmp_path / "s.lcmlog",
+    r = _run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", out, "--output", tmp_path / "s.lcmlog",
               "--road", "bump", "--duration-s", "2"])
     assert r.returncode == 0, r.stderr
 
@@ -157,7 +157,7 @@ def test_calibrated_config_is_the_input_with_only_the_calibrated_values_changed(
 def test_calibration_writes_all_its_outputs_or_none(bin_dir, root, tmp_path, bump_logs):
     (tmp_path / "a_file").write_text("x")
     out = tmp_path / "calibrated.yaml"
-    r = _run([bin_dir / "roadprofile-calibrate", "--quiet", "--output-config", out, "--json",
+    r = _run([bin_dir / "roadprofile-calibrate", "--quiet", "--output", out, "--json",
               tmp_path / "a_file" / "r.json", *bump_logs])
     assert r.returncode == 1
     _one_line(r, "cannot write", "r.json")
@@ -177,10 +177,10 @@ def test_calibration_writes_all_its_outputs_or_none(bin_dir, root, tmp_path, bum
     ["plot-calibration", "{empty}"],
     ["plot-calibration", "{text}"],
     ["plot-calibration", "{missing}"],
-    ["sim", "--config", "{typo}", "--log", "{dir}/s.lcmlog"],
-    ["sim", "--log", "{unwritable}/s.lcmlog", "--road", "bump", "--duration-s", "1"],
+    ["sim", "--config", "{typo}", "--output", "{dir}/s.lcmlog"],
+    ["sim", "--output", "{unwritable}/s.lcmlog", "--road", "bump", "--duration-s", "1"],
     ["sim", "--lcm-url", "bogus://x", "--road", "bump", "--duration-s", "1"],
-    ["demo", "--out", "{unwritable}/demo"],
+    ["demo", "-o", "{unwritable}/demo"],
 ], ids=lambda a: " ".join(a))
 def test_a_user_error_is_one_line_and_a_non_zero_exit(tmp_path, args):
     files = dict(typo=tmp_path / "typo.yaml", text=tmp_path / "notes.txt", empty=tmp_path / "empty.lcmlog",

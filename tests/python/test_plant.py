@@ -176,7 +176,7 @@ def test_ideal_flag_turns_every_imperfection_off():
 def test_same_seed_gives_identical_logs_and_another_seed_does_not(tmp_path):
     def log(name, seed):
         p = tmp_path / name
-        subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", str(p),
+        subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--output", str(p),
                         "--duration-s", "2", "--seed", str(seed)], check=True)
         return p.read_bytes()
     a, b, c = log("a", 7), log("b", 7), log("c", 8)

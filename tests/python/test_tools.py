@@ -65,11 +65,47 @@ def test_text_spy_warns_when_a_channel_is_slow_or_silent(bus_url):
 def test_live_view_redraws_at_10_hz_or_more_headless(live_bus, tmp_path):
     png = tmp_path / "live.png"
     r = subprocess.run([sys.executable, "-m", "roadprofile.cli", "plot", "--live", "--lcm-url", live_bus,
-                        "--duration-s", "3", "--save", str(png)], capture_output=True, text=True, timeout=60,
+                        "--duration-s", "3", "-o", str(png)], capture_output=True, text=True, timeout=60,
                        env=dict(os.environ, DISPLAY=""))
     hz = float(re.search(r"\(([\d.]+) Hz\)", r.stderr).group(1))
     assert hz >= 10.0, r.stderr
     assert png.stat().st_size > 10000
+
+
+def test_live_view_takes_every_message_at_2000_per_second_while_it_redraws(bus_url, tmp_path):
+    # The paper's rates make about 1,850 messages per second; publish 2,000 for 3 s (a profile
+    # point in every fifth, the rest IMU samples) and count what the view received.
+    import lcm
+    import roadprofile as rp
+    view = subprocess.Popen([sys.executable, "-m", "roadprofile.cli", "plot", "--live", "--lcm-url", bus_url,
+                             "--duration-s", "6", "-o", str(tmp_path / "live.png")], stderr=subprocess.PIPE,
+                            text=True, env=dict(os.environ, DISPLAY=""))
+    assert "listening on" in view.stderr.readline()  # subscribed: from here nothing may be lost
+    lc = lcm.LCM(bus_url)
+    imu, prof = rp.imu_t(), rp.road_profile_t()
+    prof.sensor_id = "LASER_1"
+    prof.valid = True
+    sent, t0 = 0, time.monotonic()
+    while sent < 6000:
+        # 20 messages every 10 ms
+        for _ in range(20):
+            if sent % 5 == 0:
+                prof.utime = int(1e6 * sent / 2000)
+                prof.height_m = 0.001 * np.sin(sent / 100)
+                lc.publish("ROAD_PROFILE", prof.encode())
+            else:
+                imu.utime = int(1e6 * sent / 2000)
+                lc.publish("IMU", imu.encode())
+            sent += 1
+        time.sleep(max(0.0, t0 + sent / 2000 - time.monotonic()))
+    rate = sent / (time.monotonic() - t0)
+    err = view.communicate(timeout=30)[1]
+    got = int(re.search(r"(\d+) messages", err).group(1))
+    hz = float(re.search(r"\(([\d.]+) Hz\)", err).group(1))
+    assert rate > 1900
+    assert got >= 0.98 * sent, err
+    assert hz >= 10.0, err
+    assert "kept up" in err or "fell behind" in err
 
 
 def test_plot_writes_figures_and_its_summary_matches_an_independent_computation(bin_dir, sim_log, tmp_path):
@@ -79,7 +115,7 @@ def test_plot_writes_figures_and_its_summary_matches_an_independent_computation(
     out = tmp_path / "est.lcmlog"
     subprocess.run([str(bin_dir / "roadprofile-estimator"), "--quiet", "--replay", str(log), "--output", str(out)],
                    check=True, env=lcm_env())
-    r = subprocess.run([sys.executable, "-m", "roadprofile.cli", "plot", str(out), "--out", str(tmp_path / "fig"),
+    r = subprocess.run([sys.executable, "-m", "roadprofile.cli", "plot", str(out), "-o", str(tmp_path / "fig"),
                         "--bump-at-m", "30"], capture_output=True, text=True, check=True)
     for name in ("profile_vs_time", "profile_vs_distance", "body_motion", "preview", "status"):
         assert (tmp_path / "fig" / f"{name}.png").stat().st_size > 20000
@@ -112,7 +148,7 @@ def test_plot_gives_clear_errors_for_bad_files(tmp_path, sim_log):
     cut = tmp_path / "cut.lcmlog"
     data = log.read_bytes()
     cut.write_bytes(data[: len(data) // 2 + 5])
-    r = subprocess.run([sys.executable, "-m", "roadprofile.cli", "plot", str(cut), "--out", str(tmp_path / "f")],
+    r = subprocess.run([sys.executable, "-m", "roadprofile.cli", "plot", str(cut), "-o", str(tmp_path / "f")],
                        capture_output=True, text=True)
     assert r.returncode == 0 and "truncated or damaged at byte" in r.stderr
     assert (tmp_path / "f" / "profile_vs_time.png").exists() is False  # no ROAD_PROFILE in a raw sim log

@@ -134,7 +134,7 @@ def plant_log(workdir: Path, name: str, args: list[str], seed: int, config: str 
               both_values=None, plant_values=None) -> tuple[Path, str | None]:
     """Runs the plant for one scenario and seed: (its log, the config the estimator must use)."""
     log = workdir / f"{abs(hash(name))}_{seed}.lcmlog"
-    cmd = [sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", str(log), "--seed", str(seed),
+    cmd = [sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--output", str(log), "--seed", str(seed),
            "--bump-at-m", str(BUMP_AT_M), *args]
     if both_values:
         config = config_with(workdir, config, both_values)

@@ -49,14 +49,14 @@ def perturbed_config(text: str, d_angle_deg: float, d_ahead_m: float, laser="LAS
 
 def simulate(tmp: Path, seed: int, speed: float) -> Path:
     log = tmp / f"s{seed}_{speed:g}.lcmlog"
-    subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", str(log), "--road", "bump",
+    subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--output", str(log), "--road", "bump",
                     "--bump-at-m", str(BUMP[0]), "--speed-kph", str(speed), "--seed", str(seed)], check=True)
     return log
 
 
 def calibrate(tmp: Path, config: Path, logs) -> dict | None:
     out = tmp / "cal.json"
-    r = subprocess.run([binary("roadprofile-calibrate"), "--quiet", "--config", str(config), "--output-config",
+    r = subprocess.run([binary("roadprofile-calibrate"), "--quiet", "--config", str(config), "--output",
                         str(tmp / "calibrated.yaml"), "--json", str(out), *map(str, logs)],
                        capture_output=True, text=True, env=lcm_env())
     if r.returncode != 0:

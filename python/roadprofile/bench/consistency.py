@@ -80,7 +80,7 @@ def main(argv=None):
             res = []
             for seed in range(1, a.seeds + 1):
                 log = Path(tmp) / "c.lcmlog"
-                subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", str(log), "--seed",
+                subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--output", str(log), "--seed",
                                 str(seed), "--bump-at-m", str(BUMP_AT_M), "--config", a.config, *args], check=True)
                 res.append(nees(str(log), a.config))
                 log.unlink()

@@ -59,7 +59,7 @@ def main(argv=None) -> dict:
     mode = ["--mode", a.mode] if a.mode else []
     with tempfile.TemporaryDirectory() as tmp:
         log = os.path.join(tmp, "drive.lcmlog")
-        subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", log, "--road", "iso-C",
+        subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--output", log, "--road", "iso-C",
                         "--road-length-m", "1000", "--speed-kph", "50", "--duration-s", str(a.seconds)], check=True)
         events = [(e.timestamp, e.channel, e.data) for e in lcm.EventLog(log, "r") if e.channel in SENSOR_CHANNELS]
     configs = {"default": mode, "unpinned": mode + ["--cpu", "any"], "no_filter": mode + ["--no-socket-filter"]}

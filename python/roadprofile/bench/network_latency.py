@@ -64,7 +64,7 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(1, a.seeds + 1):
             log, late = Path(tmp) / f"s{seed}.lcmlog", Path(tmp) / f"s{seed}.late.lcmlog"
-            subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", str(log), "--seed", str(seed),
+            subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--output", str(log), "--seed", str(seed),
                             "--bump-at-m", str(BUMP_AT_M), "--road", "bump", "--speed-kph", "30"], check=True)
             delay_log(str(log), str(late), a.mean_ms / 1e3, a.cap_ms / 1e3, seed)
             for m in modes:

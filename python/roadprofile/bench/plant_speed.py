@@ -21,7 +21,7 @@ def main(argv=None) -> dict:
     seconds = a.minutes * 60
     with tempfile.TemporaryDirectory() as tmp:
         log = os.path.join(tmp, "plant.lcmlog")
-        cmd = [sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", log, "--road", "iso-C",
+        cmd = [sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--output", log, "--road", "iso-C",
                "--road-length-m", str(seconds * 60 / 3.6 + 50), "--speed-kph", "60", "--duration-s", str(seconds)]
         # One core: pin the process (and its BLAS threads) to CPU 0.
         env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")

@@ -68,7 +68,7 @@ def main(argv=None) -> dict:
     with tempfile.TemporaryDirectory(dir=a.dir) as tmp:
         log = os.path.join(tmp, "soak.lcmlog")
         for name, hours in (("10 min", 1 / 6), (f"{a.hours:g} h", a.hours)):
-            subprocess.run([binary("rp-soak"), "--hours", str(hours), "--log", log], check=True, capture_output=True)
+            subprocess.run([binary("rp-soak"), "--hours", str(hours), "--output", log], check=True, capture_output=True)
             size = os.path.getsize(log)
             res[name] = dict(replay_peak(log), log_bytes=size)
             os.unlink(log)

@@ -34,7 +34,7 @@ def main(argv=None) -> dict:
     seconds = a.minutes * 60
     with tempfile.TemporaryDirectory() as tmp:
         log, out = os.path.join(tmp, "in.lcmlog"), os.path.join(tmp, "out.lcmlog")
-        subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", log, "--road", "iso-C",
+        subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--output", log, "--road", "iso-C",
                         "--road-length-m", str(seconds * 50 / 3.6 + 50), "--speed-kph", "50",
                         "--duration-s", str(seconds)], check=True)
         n = count_events(log)

@@ -50,7 +50,7 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(1, a.seeds + 1):
             log, out = Path(tmp) / f"{seed}.lcmlog", Path(tmp) / f"{seed}.out.lcmlog"
-            subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--log", str(log), "--seed", str(seed),
+            subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--output", str(log), "--seed", str(seed),
                             "--bump-at-m", str(BUMP_AT_M), *args], check=True)
             subprocess.run([binary("roadprofile-estimator"), "--quiet", "--replay", str(log), "--output", str(out)],
                            check=True, env=lcm_env())
