@@ -28,6 +28,9 @@ target_link_libraries(rp_core PUBLIC Eigen3::Eigen)
 add_library(rp_config STATIC config/config_loader.cpp config/yaml_edit.cpp)
 target_link_libraries(rp_config PUBLIC rp_core PRIVATE yaml-cpp)
 
+add_executable(rp-bus-floor tools/bus_floor.cpp)
+target_link_libraries(rp-bus-floor PRIVATE rp_estimator_node rp_config lcm)
+target_compile_definitions(rp-bus-floor PRIVATE RP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_executable(rp-lcm-echo tools/lcm_echo.cpp)
 target_link_libraries(rp-lcm-echo PRIVATE roadprofile_lcmtypes lcm)
 add_executable(rp-log-copy tools/log_copy.cpp)  # the replay benchmark's floor

@@ -4,8 +4,10 @@ truth) are published at real time; for every laser message the time from its pub
 arrival of its ROAD_PROFILE is measured (median, p99, max), and the estimator's CPU time over the
 run is read from /proc, with the context switches of its threads. Three configurations: as started
 by default (both threads on the core it starts on, as with --cpu N), not pinned at all (--cpu any),
-and without the kernel channel filter (--no-socket-filter, LCM alone). Each is run --repeats times,
-interleaved,
+and without the kernel channel filter (--no-socket-filter, LCM alone). The floor, in the same run:
+the same messages through rp-bus-floor, the estimator's LCM I/O (subscriptions, queues, kernel
+filter, decoding, a ROAD_PROFILE per laser message) without the estimation; the estimator's
+figures are printed as ratios to it. Each is run --repeats times, interleaved,
 because on a shared machine one run's CPU figure varies by 10-20 %: the CPU is the median of the
 runs, the latencies are pooled.
 
@@ -65,13 +67,17 @@ def main(argv=None) -> dict:
     configs = {"default": mode, "unpinned": mode + ["--cpu", "any"], "no_filter": mode + ["--no-socket-filter"]}
     if a.default_only:
         configs = {"default": mode}
-    runs: dict = {k: [] for k in configs}
+    runs: dict = {k: [] for k in list(configs) + ["floor"]}
     for i in range(a.repeats):
-        for k, args in configs.items():
-            runs[k].append(measure(events, args))
+        for k in runs:
+            cmd = [binary("rp-bus-floor")] if k == "floor" else [binary("roadprofile-estimator"), "--quiet", *configs[k]]
+            runs[k].append(measure(events, cmd))
             print(f"  live run {i + 1}/{a.repeats} {k}: CPU {runs[k][-1]['cpu_percent_of_one_core']:.2f} %", file=sys.stderr)
     out = {k: combine(v) for k, v in runs.items()}
-    res = dict(out["default"], unpinned=out.get("unpinned"), no_filter=out.get("no_filter"))
+    floor = out.pop("floor")
+    res = dict(out["default"], unpinned=out.get("unpinned"), no_filter=out.get("no_filter"), floor=floor,
+               p99_ratio_to_floor=out["default"]["p99_us"] / max(floor["p99_us"], 1e-9),
+               cpu_ratio_to_floor=out["default"]["cpu_percent_of_one_core"] / max(floor["cpu_percent_of_one_core"], 1e-9))
     names = {"default": "default (one core)", "unpinned": "not pinned at all (--cpu any)",
              "no_filter": "without the kernel channel filter (--no-socket-filter)"}
     for k, r in out.items():
@@ -80,6 +86,10 @@ def main(argv=None) -> dict:
               f"(target p99 < 1000 us); estimator CPU {r['cpu_percent_of_one_core']:.2f} % of one core, median of "
               f"{r['runs']} runs ({r['cpu_min']:.2f}-{r['cpu_max']:.2f}; target < 2 %); "
               f"{r['wakeups_per_s']:.0f} thread wake-ups/s. The measuring process shares the cores.")
+    print(f"live floor (rp-bus-floor: the same LCM I/O, no estimation; {floor['samples']} samples, {floor['lost']} lost): "
+          f"median {floor['median_us']:.0f} us, p99 {floor['p99_us']:.0f} us, CPU {floor['cpu_percent_of_one_core']:.2f} % "
+          f"of one core. Default estimator against it: p99 {res['p99_ratio_to_floor']:.2f}x, "
+          f"CPU {res['cpu_ratio_to_floor']:.2f}x.")
     return res
 
 
@@ -92,11 +102,11 @@ def combine(runs: list) -> dict:
                 wakeups_per_s=float(np.median([r["wakeups_per_s"] for r in runs])))
 
 
-def measure(events, extra_args) -> dict:
+def measure(events, cmd) -> dict:
+    """Publishes the events at real time to the process cmd (with --lcm-url added) and measures it."""
     import lcm
     url = isolated_url() + "&recv_buf_size=4194304"
-    est = subprocess.Popen([binary("roadprofile-estimator"), "--quiet", "--lcm-url", url, *extra_args],
-                           start_new_session=True, env=lcm_env())
+    est = subprocess.Popen([*cmd, "--lcm-url", url], start_new_session=True, env=lcm_env())
     time.sleep(0.5)
     sent: dict = {}
     got: dict = {}

@@ -98,6 +98,9 @@ def main(argv=None):
           f"without the kernel channel filter "
           f"(`--no-socket-filter`): CPU {live['no_filter']['cpu_percent_of_one_core']:.2f} %, "
           f"{live['no_filter']['wakeups_per_s']:.0f} thread wake-ups/s against {live['wakeups_per_s']:.0f}. "
+          f"Against the floor in the same run (`rp-bus-floor`, the same LCM I/O without estimation: p99 "
+          f"{live['floor']['p99_us']:.0f} us, CPU {live['floor']['cpu_percent_of_one_core']:.2f} %): p99 "
+          f"{live['p99_ratio_to_floor']:.2f}x, CPU {live['cpu_ratio_to_floor']:.2f}x. "
           "Sensor channels at the paper's rates; the measuring process shares the cores",
           "- soak (`build/bin/rp-soak`): " + " ".join(l.strip() for l in soak_line),
           "- replay soak (`python -m roadprofile.bench.replay_soak`): "
