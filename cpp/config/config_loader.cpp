@@ -298,3 +298,37 @@ std::string to_yaml(const SystemConfig& c, const std::string& extra_comment) {
 }
 
 }  // namespace roadprofile
+
+namespace roadprofile {
+
+std::string describe_config(const SystemConfig& c) {
+  // Longest suffix first: _mps2 before _m, _nspm before _npm.
+  static const std::pair<const char*, const char*> kUnits[] = {
+      {"_mps2_per_rthz", "m/s^2/sqrt(Hz)"}, {"_radps_per_rthz", "rad/s/sqrt(Hz)"}, {"_mps2_per_rts", "m/s^2/sqrt(s)"},
+      {"_radps_per_rts", "rad/s/sqrt(s)"}, {"_mps_per_rthz", "m/s/sqrt(Hz)"}, {"_m2pm", "m^2/m"}, {"_kgm2", "kg m^2"},
+      {"_nspm", "N s/m"}, {"_npm", "N/m"}, {"_mps2", "m/s^2"}, {"_radps", "rad/s"}, {"_mps", "m/s"}, {"_kph", "km/h"},
+      {"_deg", "deg"}, {"_rad", "rad"}, {"_hz", "Hz"}, {"_kg", "kg"}, {"_m", "m"}, {"_s", "s"},
+      {"_probability", "fraction"}};
+  std::istringstream in(to_yaml(c));
+  std::ostringstream out;
+  for (std::string line; std::getline(in, line);) {
+    const size_t colon = line.find(':');
+    std::string unit;
+    if (colon != std::string::npos && colon + 1 < line.size()) {
+      const std::string key = line.substr(0, colon);
+      for (const auto& [suffix, u] : kUnits) {
+        const std::string sfx(suffix);
+        if (key.size() > sfx.size() && key.compare(key.size() - sfx.size(), sfx.size(), sfx) == 0) {
+          unit = u;
+          break;
+        }
+      }
+    }
+    out << line;
+    if (!unit.empty()) out << std::string(line.size() < 48 ? 48 - line.size() : 1, ' ') << "# " << unit;
+    out << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace roadprofile

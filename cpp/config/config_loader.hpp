@@ -23,4 +23,8 @@ SystemConfig parse_config(const std::string& yaml_text, const std::string& sourc
 // the top as comments. Used by the calibration tool to emit a calibrated config.
 std::string to_yaml(const SystemConfig& config, const std::string& extra_comment = "");
 
+// The resolved config as the estimator will use it: to_yaml with each value's unit (from the
+// key's name: _m, _mps2, _deg, ...) as a comment. For `roadprofile-estimator --check-config`.
+std::string describe_config(const SystemConfig& config);
+
 }  // namespace roadprofile

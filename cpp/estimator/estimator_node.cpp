@@ -1,6 +1,7 @@
 #include "estimator/estimator_node.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 
 #include "roadprofile/estimator_status_t.hpp"
@@ -208,6 +209,25 @@ void EstimatorNode::publish_status(int64_t arrival_utime) {
   if (est_.accel_x_offset_mps2(&ax)) offsets.accel_x_offset_mps2 = ax;
   offsets.gyro_bias_radps = est_.gyro_bias_radps();
   encode_status(data_now, state, to_string(est_.config().estimator.mode), f, offsets, counts_, &buf_);
+  // The same, in one line for a log (journalctl): state, faults by name, each input's rate.
+  static const char* kStates[] = {"STARTING", "OK", "DEGRADED", "STOPPED"};
+  static const std::pair<int32_t, const char*> kFaults[] = {
+      {faults::kNoImu, "no IMU"}, {faults::kNoSpeed, "no speed"}, {faults::kNoLaser, "no laser"},
+      {faults::kNoCornerAccel, "no corner accel"}, {faults::kInertialGap, "inertial gap"},
+      {faults::kClockReset, "clock reset"}, {faults::kStopped, "stopped"}, {faults::kWarmingUp, "warming up"}};
+  std::string line = std::string(kStates[state]) + ", faults: ";
+  std::string names;
+  for (const auto& [bit, name] : kFaults)
+    if (f & bit) names += (names.empty() ? "" : ", ") + std::string(name);
+  line += names.empty() ? "none" : names;
+  line += "; inputs";
+  for (const ChannelCounts& c : counts_) {
+    char b[96];
+    std::snprintf(b, sizeof b, " %s %.0f Hz", c.channel.c_str(), c.rate_hz);
+    line += b;
+  }
+  line += "; " + std::to_string(profiles_published_) + " points";
+  health_ = line;
   publish_(est_.config().estimator.status_channel, buf_);
 }
 

@@ -30,6 +30,9 @@ class EstimatorNode {
   std::vector<std::string> input_channels() const;
   const std::vector<ChannelCounts>& counts() const { return counts_; }
   int64_t profiles_published() const { return profiles_published_; }
+  // The newest status in one line (state, faults by name, input rates, points published): what
+  // the live process logs every few seconds.
+  const std::string& health() const { return health_; }
   // The core, for offline use (Estimator::record_travel / use_travel).
   Estimator& estimator() { return est_; }
 
@@ -55,6 +58,7 @@ class EstimatorNode {
   int64_t status_period_us_;
   int64_t gap_us_;  // a longer gap in a channel's samples is an outage or a clock jump, not drops
   int64_t profiles_published_ = 0;
+  std::string health_ = "STARTING, no status yet";
   // Arrival time of the newest message, and whether one came since the last clock tick: a
   // stream quiet for the reorder window is flushed.
   int64_t last_message_arrival_ = INT64_MIN;

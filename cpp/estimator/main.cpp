@@ -170,7 +170,8 @@ bool pin_to_core(int core) {
   return sched_setaffinity(0, sizeof(set), &set) == 0;
 }
 
-int live(const SystemConfig& config, const std::string& url, int queue, int cpu, bool socket_filter, bool quiet) {
+int live(const SystemConfig& config, const std::string& url, int queue, int cpu, bool socket_filter, bool quiet,
+         double health_s) {
   // LCM creates its receive thread at the first subscription, with this thread's affinity: both
   // stay on core N with --cpu N, and on the start core by default. Why by default: every sensor
   // message is handed from LCM's receive thread to this one, and a wake-up across cores costs
@@ -231,9 +232,17 @@ int live(const SystemConfig& config, const std::string& url, int queue, int cpu,
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   if (!quiet) std::fprintf(stderr, "roadprofile-estimator: live on %s, mode %s\n", url.c_str(), to_string(config.estimator.mode).c_str());
+  // A health line every health_s on stderr: `journalctl -u roadprofile-estimator` shows it.
+  const int64_t health_us = static_cast<int64_t>(health_s * 1e6);
+  int64_t next_health = now_utime() + health_us;
   while (!g_stop) {
     lc.handleTimeout(50);
-    node.on_clock(now_utime());
+    const int64_t now = now_utime();
+    node.on_clock(now);
+    if (!quiet && health_us > 0 && now >= next_health) {
+      std::fprintf(stderr, "roadprofile-estimator: %s\n", node.health().c_str());
+      next_health = now + health_us;
+    }
   }
   if (!quiet) std::fprintf(stderr, "roadprofile-estimator: stopped after %lld profile points\n",
                            static_cast<long long>(node.profiles_published()));
@@ -274,6 +283,12 @@ int main(int argc, char** argv) {
                                           "with, in seconds (default 20)")
       ->check(CLI::Range(0.5, 600.0))->type_name("S");
   app.add_flag("-q,--quiet", quiet, "no progress or summary on stderr");
+  double health_s = 10.0;
+  app.add_option("--health-s", health_s, "live: a health line on stderr this often (state, faults, input rates;\n"
+                                         "journalctl shows it); 0: none (default 10)")->check(CLI::Range(0.0, 3600.0))->type_name("S");
+  std::string check_path;
+  app.add_option("--check-config", check_path, "validate this config and print it as the estimator resolves it\n"
+                                               "(every key, its value and unit), then exit")->type_name("FILE");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -282,6 +297,16 @@ int main(int argc, char** argv) {
     return 2;
   }
   const bool socket_filter = !no_socket_filter;
+  if (!check_path.empty()) {
+    try {
+      const SystemConfig c = load_config(check_path);
+      std::cout << "# " << check_path << ": a valid config; as the estimator resolves it:\n" << describe_config(c);
+      return 0;
+    } catch (const ConfigError& e) {
+      std::cerr << "roadprofile-estimator: " << e.what() << "\n";
+      return 2;
+    }
+  }
   if (!cpu_text.empty()) {
     char* end = nullptr;
     cpu = cpu_text == "any" ? kNoPinning : static_cast<int>(std::strtol(cpu_text.c_str(), &end, 10));
@@ -309,5 +334,5 @@ int main(int argc, char** argv) {
   // As LCM's own tools (lcm-logger, lcm-spy) choose their bus: the option, then the variable.
   const char* env_url = std::getenv("LCM_DEFAULT_URL");
   if (url.empty() && env_url && *env_url) url = env_url;
-  return live(config, url.empty() ? config.estimator.lcm_url : url, queue, cpu, socket_filter, quiet);
+  return live(config, url.empty() ? config.estimator.lcm_url : url, queue, cpu, socket_filter, quiet, health_s);
 }

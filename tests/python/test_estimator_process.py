@@ -3,6 +3,7 @@ of the accuracy benchmark, same thresholds on the median), determinism, the Pyth
 the same numbers, live on LCM giving the same numbers as replay, and bad input."""
 
 import os
+import re
 import subprocess
 import sys
 import time
@@ -190,6 +191,20 @@ def test_the_status_is_ok_during_the_warm_up_and_counts_nothing_twice(bin_dir, s
     last = {c.channel: c for c in status[-1].channels}
     for c in last.values():
         assert (c.dropped_count, c.rejected_count, c.gap_count) == (0, 0, 0), c.channel
+
+
+def test_check_config_prints_every_value_with_its_unit(bin_dir, root, tmp_path):
+    r = subprocess.run([str(bin_dir / "roadprofile-estimator"), "--check-config", str(root / "config" / "paper_halfcar.yaml")],
+                       capture_output=True, text=True, env=lcm_env())
+    assert r.returncode == 0, r.stderr
+    numeric = [line for line in r.stdout.splitlines() if re.match(r"^\s+[a-z_]+: -?[\d.e+-]+\b", line)]
+    assert len(numeric) > 40
+    assert all("# " in line for line in numeric), [line for line in numeric if "# " not in line]
+    assert re.search(r"body_mass_kg: 765\s+# kg", r.stdout) and re.search(r"rate_hz: 200\s+# Hz", r.stdout)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("vehicel: {}\n")
+    r = subprocess.run([str(bin_dir / "roadprofile-estimator"), "--check-config", str(bad)], capture_output=True, text=True)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "bad.yaml" in r.stderr
 
 
 def test_replay_is_deterministic_and_copies_the_inputs_through(bin_dir, sim_log, tmp_path):

@@ -153,3 +153,25 @@ def test_plot_gives_clear_errors_for_bad_files(tmp_path, sim_log):
     assert r.returncode == 0 and "truncated or damaged at byte" in r.stderr
     assert (tmp_path / "f" / "profile_vs_time.png").exists() is False  # no ROAD_PROFILE in a raw sim log
     assert "replay it through" in r.stderr
+
+
+def test_the_live_estimator_logs_a_health_line(bus_url, bin_dir):
+    # What `journalctl -u` shows of a running estimator: state, faults by name, each input's rate.
+    import signal
+    est = subprocess.Popen([str(bin_dir / "roadprofile-estimator"), "--lcm-url", bus_url, "--health-s", "1"],
+                           stderr=subprocess.PIPE, text=True, env=lcm_env(), start_new_session=True)
+    try:
+        time.sleep(0.5)
+        sim = subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--lcm-url", bus_url, "--road",
+                              "bump", "--speed-kph", "30", "--duration-s", "4"], timeout=60)
+        assert sim.returncode == 0
+        time.sleep(1.2)
+    finally:
+        os.killpg(est.pid, signal.SIGINT)
+        err = est.communicate(timeout=10)[1]
+    health = [line for line in err.splitlines() if "; inputs " in line]
+    assert len(health) >= 3, err
+    moving = [line for line in health if re.search(r"IMU (19\d|20\d) Hz", line)]
+    assert moving, health
+    assert re.match(r"roadprofile-estimator: (OK|STARTING|DEGRADED|STOPPED), faults: [a-z ,]+; inputs ", moving[-1])
+    assert "LASER_1" in moving[-1] and "points" in moving[-1]
