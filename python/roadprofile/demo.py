@@ -98,11 +98,12 @@ def run(args) -> int:
     finally:
         sup.stop_all()
 
-    from roadprofile.logio import read_log
+    from roadprofile.logstream import stream_log
     from roadprofile.plots import make_figures
-    from roadprofile.scoring import format_scores, score_log
-    figures = make_figures(read_log(str(log)), str(out / "plots"))
-    scores = score_log(str(log), bump=(bump_at, bump_at + 0.35))
+    from roadprofile.scoring import format_scores, score_arrays
+    arrays = stream_log(str(log))
+    figures = make_figures(arrays, str(out / "plots"))
+    scores = score_arrays(arrays, bump=(bump_at, bump_at + 0.35))
     summary = format_scores(scores)
     write_output(out / "accuracy.txt", summary + "\n")
     print("\nAccuracy against the plant's truth (errors high-passed at 20 m):")

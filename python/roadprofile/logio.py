@@ -34,21 +34,26 @@ LCM_SYNC = 0xEDA1DA01
 def intact_length(path: str) -> int:
     """Bytes of the log that form whole events (sync word, header, channel, data); a damaged or
     truncated log is shorter than its file."""
-    import mmap
     import struct
     size = os.path.getsize(path)
     if size == 0:
         return 0
-    with open(path, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as m:
-        off = 0
-        head = struct.Struct(">IqqII")
+    # Header by header, seeking over the payloads (a memory map would bring the whole file
+    # into the process's resident memory: an hour of log is gigabytes).
+    head = struct.Struct(">IqqII")
+    off = 0
+    with open(path, "rb", buffering=1 << 16) as f:
         while off + head.size <= size:
-            sync, _, _, chan_len, data_len = head.unpack_from(m, off)
+            f.seek(off)
+            b = f.read(head.size)
+            if len(b) < head.size:
+                break
+            sync, _, _, chan_len, data_len = head.unpack(b)
             end = off + head.size + chan_len + data_len
             if sync != LCM_SYNC or chan_len > 4096 or end > size:
                 break
             off = end
-        return off
+    return off
 
 
 def check_log_file(path: str) -> None:

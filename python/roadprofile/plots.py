@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from roadprofile.logio import LogContents, profile_arrays, truth_arrays
+from roadprofile.logstream import LogArrays
 from roadprofile.outputs import output_folder, save_figure
 
 
@@ -18,6 +18,30 @@ def _masked(values, valid):
     out = np.array(values, float)
     out[~np.asarray(valid, bool)] = np.nan
     return out
+
+
+def _line(x, y, n: int = 8000):
+    """(x, y) thinned for a figure a few thousand pixels wide: per bin of consecutive samples its
+    lowest and highest point, in order, so that a spike still shows. Gaps (NaN) stay gaps."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    if x.size <= 2 * n:
+        return x, y
+    edges = np.linspace(0, x.size, n + 1).astype(int)
+    xs, ys = [], []
+    for a, b in zip(edges[:-1], edges[1:]):
+        seg = y[a:b]
+        if np.isnan(seg).all():
+            xs += [x[a]]
+            ys += [np.nan]
+            continue
+        i, j = a + int(np.nanargmin(seg)), a + int(np.nanargmax(seg))
+        for k in sorted({i, j}):
+            xs.append(x[k])
+            ys.append(y[k])
+        if np.isnan(seg).any():
+            xs.append(x[b - 1])
+            ys.append(np.nan)
+    return np.array(xs), np.array(ys)
 
 
 def _shade_invalid(ax, x, valid, label="invalid / no data"):
@@ -40,32 +64,31 @@ def _save(fig, out: Path, name: str, pdf: bool) -> list[Path]:
     return paths
 
 
-def make_figures(log: LogContents, out_dir: str, pdf: bool = False, profile_channel="ROAD_PROFILE",
-                 preview_channel="ROAD_PREVIEW", status_channel="ESTIMATOR_STATUS") -> list[Path]:
+def make_figures(log: LogArrays, out_dir: str, pdf: bool = False) -> list[Path]:
+    """The report's figures of a log read by logstream.stream_log."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out = output_folder(out_dir)
     written: list[Path] = []
-    prof_msgs = log.channel(profile_channel)
-    truth_msgs = log.channel("SIM_TRUTH")
-    ids = sorted({m.sensor_id for m in prof_msgs})
-    inputs = [m.utime for name, ch in log.messages.items() if name not in (profile_channel, preview_channel, status_channel)
-              for m in ch[:50] if getattr(m, "utime", 0) > 0]
-    t0 = min(inputs, default=min((m.utime for m in prof_msgs), default=0))
+    ids = log.ids
+    have_truth = bool(log.truth)
+    t0 = log.first_input_utime
+    if t0 is None:
+        t0 = min((int(p["utime"][0]) for p in log.profile.values() if p["utime"].size), default=0)
 
     # 1. Raw vs compensated over time (the paper's Fig. 5, 8, 9), truth if known.
     if ids:
         fig, axes = plt.subplots(len(ids), 1, figsize=(11, 3.6 * len(ids)), sharex=True, squeeze=False)
         for ax, sid in zip(axes[:, 0], ids):
-            p = profile_arrays(prof_msgs, sid)
+            p = log.profile[sid]
             t = (p["utime"] - t0) / 1e6
-            ax.plot(t, 1e3 * _masked(p["raw_height_m"], p["valid"]), color="tab:red", lw=1, label="raw (uncompensated)")
-            ax.plot(t, 1e3 * _masked(p["height_m"], p["valid"]), color="tab:blue", lw=1.2, label="compensated")
-            if truth_msgs:
-                tr = truth_arrays(truth_msgs, sid)
-                ax.plot((tr["utime"] - t0) / 1e6, 1e3 * tr["road_height_m"], "k--", lw=0.8, label="true road")
+            ax.plot(*_line(t, 1e3 * _masked(p["raw_height_m"], p["valid"])), color="tab:red", lw=1, label="raw (uncompensated)")
+            ax.plot(*_line(t, 1e3 * _masked(p["height_m"], p["valid"])), color="tab:blue", lw=1.2, label="compensated")
+            if sid in log.truth:
+                tr = log.truth[sid]
+                ax.plot(*_line((tr["utime"] - t0) / 1e6, 1e3 * tr["road_height_m"]), "k--", lw=0.8, label="true road")
             _shade_invalid(ax, t, p["valid"])
             ax.set_ylabel(f"{sid} road height [mm]")
             ax.grid(alpha=0.3)
@@ -76,23 +99,21 @@ def make_figures(log: LogContents, out_dir: str, pdf: bool = False, profile_chan
         plt.close(fig)
 
         # 2. Over distance, with the error against truth.
-        rows = 2 if truth_msgs else 1
+        rows = 2 if have_truth else 1
         fig, axes = plt.subplots(rows, 1, figsize=(11, 3.8 * rows), sharex=True, squeeze=False)
         for sid in ids:
-            p = profile_arrays(prof_msgs, sid)
-            axes[0, 0].plot(p["distance_m"], 1e3 * _masked(p["height_m"], p["valid"]), lw=1, label=f"{sid} compensated")
-            if truth_msgs:
-                tr = truth_arrays(truth_msgs, sid)
-                index = {u: i for i, u in enumerate(tr["utime"])}
-                ok = np.array([u in index for u in p["utime"]]) & p["valid"]
-                ti = np.array([index[u] for u in p["utime"][ok]], int)
+            p = log.profile[sid]
+            axes[0, 0].plot(*_line(p["distance_m"], 1e3 * _masked(p["height_m"], p["valid"])), lw=1, label=f"{sid} compensated")
+            if sid in log.truth:
+                tr = log.truth[sid]
+                from roadprofile.scoring import match_truth
+                ok, ti = match_truth(p, tr)
                 from roadprofile.scoring import highpass_distance
                 g, hp = highpass_distance(tr["footprint_distance_m"][ti], p["height_m"][ok] - tr["road_height_m"][ti])
-                axes[1, 0].plot(g, 1e3 * hp, lw=0.8, label=f"{sid} error (20 m high-passed)")
-        if truth_msgs:
-            pts = sorted((l.footprint_distance_m, l.road_height_m) for m in truth_msgs for l in m.lasers[:1])
-            x, z = np.array(pts).T
-            axes[0, 0].plot(x, 1e3 * z, "k--", lw=0.8, label="true road")
+                axes[1, 0].plot(*_line(g, 1e3 * hp), lw=0.8, label=f"{sid} error (20 m high-passed)")
+        if have_truth:
+            x, z = log.truth_road(first_laser_only=True)
+            axes[0, 0].plot(*_line(x, 1e3 * z), "k--", lw=0.8, label="true road")
             axes[1, 0].set_ylabel("error [mm]")
             axes[1, 0].grid(alpha=0.3)
             axes[1, 0].legend(fontsize=8)
@@ -105,16 +126,16 @@ def make_figures(log: LogContents, out_dir: str, pdf: bool = False, profile_chan
         plt.close(fig)
 
         # 3. Body heave and pitch estimates (the paper's Fig. 7).
-        p = profile_arrays(prof_msgs, ids[0])
+        p = log.profile[ids[0]]
         t = (p["utime"] - t0) / 1e6
         fig, axes = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
-        axes[0].plot(t, 1e3 * _masked(p["heave_m"], p["valid"]), label="estimated")
-        axes[1].plot(t, 1e3 * _masked(p["pitch_rad"], p["valid"]), label="estimated")
-        if truth_msgs:
-            tr = truth_arrays(truth_msgs, ids[0])
+        axes[0].plot(*_line(t, 1e3 * _masked(p["heave_m"], p["valid"])), label="estimated")
+        axes[1].plot(*_line(t, 1e3 * _masked(p["pitch_rad"], p["valid"])), label="estimated")
+        if ids[0] in log.truth:
+            tr = log.truth[ids[0]]
             tt = (tr["utime"] - t0) / 1e6
-            axes[0].plot(tt, 1e3 * tr["heave_m"], "k--", lw=0.8, label="true")
-            axes[1].plot(tt, 1e3 * tr["pitch_rad"], "k--", lw=0.8, label="true")
+            axes[0].plot(*_line(tt, 1e3 * tr["heave_m"]), "k--", lw=0.8, label="true")
+            axes[1].plot(*_line(tt, 1e3 * tr["pitch_rad"]), "k--", lw=0.8, label="true")
         axes[0].set_ylabel("body heave at CG [mm]")
         axes[1].set_ylabel("body pitch [mrad]\n(+ nose down)")
         axes[1].set_xlabel("time [s]")
@@ -127,20 +148,14 @@ def make_figures(log: LogContents, out_dir: str, pdf: bool = False, profile_chan
 
     # 4. Preview snapshots: around the moment the most prominent feature is in view, over the
     # distance ahead of the front axle (what the suspension controller sees).
-    previews = log.channel(preview_channel)
+    previews = log.preview_snapshots
     if previews:
         fig, ax = plt.subplots(figsize=(11, 4.5))
-        peaks = np.array([np.nanmax(_masked(pv.height_m, pv.valid)) if any(pv.valid) else -np.inf for pv in previews])
-        k = int(np.argmax(peaks))
-        step = max(1, int(round(0.04 * len(previews) / max(1.0, (previews[-1].utime - previews[0].utime) / 1e6))))
-        picks = sorted({min(max(k + d * step, 0), len(previews) - 1) for d in (0, 1, 2, 3, 4)})
         road = None
-        if truth_msgs:
-            pts = sorted((l.footprint_distance_m, l.road_height_m) for m in truth_msgs for l in m.lasers)
-            tx, tz = np.array(pts).T
+        if have_truth:
+            tx, tz = log.truth_road()
             road = lambda x: np.interp(x, tx, tz)  # noqa: E731
-        for i in picks:
-            pv = previews[i]
+        for pv in previews:
             ahead = np.arange(pv.num_points) * pv.spacing_m
             line, = ax.plot(ahead, 1e3 * _masked(pv.height_m, pv.valid), lw=1.8,
                             label=f"t = {(pv.utime - t0) / 1e6:.2f} s")
@@ -156,7 +171,7 @@ def make_figures(log: LogContents, out_dir: str, pdf: bool = False, profile_chan
         plt.close(fig)
 
     # 5. Estimator status.
-    status = log.channel(status_channel)
+    status = log.status
     if status:
         t = np.array([(s.utime - t0) / 1e6 for s in status])
         fig, axes = plt.subplots(2, 1, figsize=(11, 6), sharex=True)

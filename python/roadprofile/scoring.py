@@ -16,32 +16,38 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from roadprofile.logio import profile_arrays, read_log, truth_arrays
 
 HIGHPASS_WAVELENGTH_M = 20.0
+HIGHPASS_SPACING_M = 0.02  # the grid the errors are high-passed on
 # Road profilers and ISO 8608 use wavelengths up to 300 ft (0.011 cycles/m): the long-wave band.
 LONG_WAVELENGTH_M = 91.44
 
 
 def highpass_distance(x_m: np.ndarray, e: np.ndarray, wavelength_m: float = HIGHPASS_WAVELENGTH_M,
-                      spacing_m: float = 0.02):
+                      spacing_m: float = HIGHPASS_SPACING_M):
     """High-pass e(x) in the distance domain; returns (grid, filtered) on a uniform grid."""
     if x_m.size == 0:
         return x_m, e
-    order = np.argsort(x_m)
-    x, e = x_m[order], e[order]
-    keep = np.concatenate([[True], np.diff(x) > 1e-9])
-    x, e = x[keep], e[keep]
+    x, e = np.asarray(x_m, float), np.asarray(e, float)
+    if not (np.diff(x) > 1e-9).all():  # else already in order without repeats (a grid's cells)
+        order = np.argsort(x)
+        x, e = x[order], e[order]
+        keep = np.concatenate([[True], np.diff(x) > 1e-9])
+        x, e = x[keep], e[keep]
     if x.size < 4 or x[-1] - x[0] < 2 * spacing_m:
         return x, e - np.mean(e) if e.size else e
     grid = np.arange(x[0], x[-1], spacing_m)
-    eg = np.interp(grid, x, e)
+    return grid, _highpass_grid(np.interp(grid, x, e), wavelength_m, spacing_m)
+
+
+def _highpass_grid(eg: np.ndarray, wavelength_m: float, spacing_m: float) -> np.ndarray:
+    """The high-pass of samples on a uniform grid of spacing_m."""
     sos = signal.butter(4, 1.0 / wavelength_m, "highpass", fs=1.0 / spacing_m, output="sos")
     pad = min(eg.size - 1, int(3 * wavelength_m / spacing_m))
     # Odd padding (point reflection about the end sample) continues the error's slope past the
     # ends, so that a slow drift (a wavelength far above the cut) scores as nothing; even padding
     # would fold it into a kink at each end and score the kink as short-wave error.
-    return grid, signal.sosfiltfilt(sos, eg, padtype="odd", padlen=pad)
+    return signal.sosfiltfilt(sos, eg, padtype="odd", padlen=pad)
 
 
 @dataclass
@@ -84,9 +90,16 @@ def position_drift_10m(footprint_m: np.ndarray, position_error_m: np.ndarray, wi
 def match_truth(prof: dict, truth: dict):
     """(sel, ti): the mask of the valid profile samples that have truth at the same utime, and
     the index of that truth sample for each of them."""
-    t_index = {u: i for i, u in enumerate(truth["utime"])}
-    sel = np.array([u in t_index for u in prof["utime"]], bool) & prof["valid"]
-    return sel, np.array([t_index[u] for u in prof["utime"][sel]], int)
+    tu = np.asarray(truth["utime"])
+    pu = np.asarray(prof["utime"])
+    if tu.size == 0 or pu.size == 0:
+        return np.zeros(pu.size, bool), np.zeros(0, int)
+    order = np.argsort(tu, kind="stable")
+    j = np.searchsorted(tu, pu, sorter=order)
+    j = np.minimum(j, tu.size - 1)
+    idx = order[j]
+    sel = (tu[idx] == pu) & np.asarray(prof["valid"], bool)
+    return sel, idx[sel]
 
 
 def score_laser(prof: dict, truth: dict, sensor_id: str, bump: tuple[float, float] | None = None,
@@ -129,53 +142,48 @@ def score_laser(prof: dict, truth: dict, sensor_id: str, bump: tuple[float, floa
                       _rms(hp91[body91]) * 1e3, level)
 
 
-def score_preview(previews, truth_msgs, road=None) -> float | None:
-    """RMS (mm, 20 m high-passed) of the preview's predicted heights for road points ahead of the
-    front axle, against the true road at the same distance ahead of the true front axle."""
-    if not previews or not truth_msgs:
+def preview_rms_mm(cells) -> float | None:
+    """RMS (mm, 20 m high-passed) of the preview's errors averaged per road cell (logstream.py
+    scores each preview against the true road at the same distance ahead of the true front axle).
+    The cells are a 1 cm grid: every other one is the high-pass's 2 cm grid, and an empty one
+    takes the line between its nearest neighbours (as interpolating the cells onto that grid)."""
+    from roadprofile.logstream import PREVIEW_CELL_M
+    spacing = HIGHPASS_SPACING_M
+    step = int(round(spacing / PREVIEW_CELL_M))
+    have = np.flatnonzero(cells.count)
+    if have.size < 4 or (have[-1] - have[0]) * PREVIEW_CELL_M < 2 * spacing:
         return None
-    t_index = {m.utime: m for m in truth_msgs}
-    if road is None:
-        pts = sorted((l.footprint_distance_m, l.road_height_m) for m in truth_msgs for l in m.lasers)
-        px, pz = np.array(pts).T
-        road = lambda x: np.interp(x, px, pz)  # noqa: E731
-    xs, es = [], []
-    for p in previews:
-        t = t_index.get(p.utime)
-        if t is None or p.num_points == 0:
-            continue
-        valid = np.array(p.valid, bool)
-        if not valid.any():
-            continue
-        ahead = np.arange(p.num_points) * p.spacing_m
-        x_true = t.front_axle_distance_m + ahead[valid]
-        xs.append(x_true)
-        es.append(np.array(p.height_m)[valid] - road(x_true))
-    if not xs:
-        return None
-    x, e = np.concatenate(xs), np.concatenate(es)
-    # Average the predictions for each road cell, then high-pass as for the profile.
-    cell = np.round(x / 0.01).astype(np.int64)
-    uniq, inv = np.unique(cell, return_inverse=True)
-    mean_e = np.bincount(inv, e) / np.bincount(inv)
-    grid, hp = highpass_distance(uniq * 0.01, mean_e)
-    body = (grid > grid.min() + 5.0) & (grid < grid.max() - 1.0)
+    i0, i1 = int(have[0]), int(have[-1])
+    at = np.arange(i0, i1, step)
+    c = cells.count[at]
+    eg = np.where(c > 0, cells.sum[at] / np.maximum(c, 1), np.nan)
+    gap = np.isnan(eg)
+    if gap.any():
+        eg[gap] = np.interp(at[gap], have, cells.sum[have] / cells.count[have])
+    del have, c, gap
+    hp = _highpass_grid(eg, HIGHPASS_WAVELENGTH_M, spacing)
+    x = (at - i0) * PREVIEW_CELL_M
+    body = (x > 5.0) & (x < x[-1] - 1.0)
     return _rms(hp[body]) * 1e3
+
+
+def score_arrays(arrays, bump: tuple[float, float] | None = None) -> dict:
+    """The scores of a log read by logstream.stream_log."""
+    if not arrays.truth:
+        raise ValueError(f"{arrays.path}: no SIM_TRUTH channel: accuracy needs a simulated log")
+    if not arrays.profile:
+        raise ValueError(f"{arrays.path}: no ROAD_PROFILE channel: replay it through roadprofile-estimator first")
+    empty = {k: np.zeros(0, bool if k == "valid" else (np.int64 if k == "utime" else float))
+             for k in ("utime", "distance_m", "height_m", "raw_height_m", "heave_m", "pitch_rad", "valid")}
+    lasers = {sid: score_laser(arrays.profile.get(sid, empty), t, sid, bump) for sid, t in arrays.truth.items()}
+    return dict(lasers=lasers, preview_rms_mm=preview_rms_mm(arrays.preview_cells),
+                damaged_at_byte=arrays.damaged_at_byte)
 
 
 def score_log(path: str, bump: tuple[float, float] | None = None, road=None,
               profile_channel="ROAD_PROFILE", preview_channel="ROAD_PREVIEW") -> dict:
-    log = read_log(path, {profile_channel, preview_channel, "SIM_TRUTH"})
-    truth = log.channel("SIM_TRUTH")
-    prof = log.channel(profile_channel)
-    if not truth:
-        raise ValueError(f"{path}: no SIM_TRUTH channel: accuracy needs a simulated log")
-    if not prof:
-        raise ValueError(f"{path}: no {profile_channel} channel: replay it through roadprofile-estimator first")
-    ids = [l.sensor_id for l in truth[0].lasers]
-    lasers = {sid: score_laser(profile_arrays(prof, sid), truth_arrays(truth, sid), sid, bump) for sid in ids}
-    return dict(lasers=lasers, preview_rms_mm=score_preview(log.channel(preview_channel), truth, road),
-                damaged_at_byte=log.damaged_at_byte)
+    from roadprofile.logstream import stream_log
+    return score_arrays(stream_log(path, profile_channel, preview_channel, road=road), bump)
 
 
 def format_scores(scores: dict) -> str:
