@@ -175,10 +175,10 @@ def run_live(args) -> int:
                 plt.pause(0.001)
     except KeyboardInterrupt:
         pass
+    dt = max(time.monotonic() - t0, 1e-9)  # the view's time (not the PNG's writing below)
     if args.output:
         from roadprofile.outputs import save_figure
         save_figure(fig, args.output, dpi=100)
-    dt = max(time.monotonic() - t0, 1e-9)
     print(f"live view: {buf.frames} frames in {dt:.1f} s ({buf.frames / dt:.1f} Hz), {buf.messages} messages "
           f"({buf.messages / dt:.0f}/s)" + (f", fell behind the bus after {buf.behind_frames} frames"
                                             if buf.behind_frames else ", kept up with the bus"), file=sys.stderr)
