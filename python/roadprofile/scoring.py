@@ -102,44 +102,47 @@ def match_truth(prof: dict, truth: dict):
     return sel, idx[sel]
 
 
+def _hp_rms(foot, e, wavelength_m, start, window=None):
+    """RMS (mm) of the high-passed error over the body of the drive, and over a window (mm or
+    None). Each high-pass is a few arrays the length of the drive at 2 cm: they go when this
+    returns, so that a long log is scored in the memory of one of them."""
+    grid, hp = highpass_distance(foot, e, wavelength_m)
+    body = (grid > start) & (grid < grid.max() - 1.0) if grid.size else np.zeros(0, bool)
+    w = None
+    if window is not None:
+        w = _rms(hp[(grid > window[0]) & (grid < window[1])]) * 1e3
+    return _rms(hp[body]) * 1e3, w
+
+
 def score_laser(prof: dict, truth: dict, sensor_id: str, bump: tuple[float, float] | None = None,
                 skip_m: float = 5.0) -> LaserScore:
     sel, ti = match_truth(prof, truth)
     foot = truth["footprint_distance_m"][ti]
     road = truth["road_height_m"][ti]
     err = prof["height_m"][sel] - road
-    raw_err = prof["raw_height_m"][sel] - road
-    pos_err = prof["distance_m"][sel] - foot
     start = foot.min() + skip_m if foot.size else 0.0
-    grid, hp = highpass_distance(foot, err)
-    _, hp_raw = highpass_distance(foot, raw_err)
-    body = (grid > start) & (grid < grid.max() - 1.0) if grid.size else np.zeros(0, bool)
-    after = after_raw = bump_err = None
+    after_window = (bump[1], bump[1] + 5.0) if bump is not None and foot.size else None
+    rms, after = _hp_rms(foot, err, HIGHPASS_WAVELENGTH_M, start, after_window)
+    rms_raw, after_raw = _hp_rms(foot, prof["raw_height_m"][sel] - road, HIGHPASS_WAVELENGTH_M, start, after_window)
+    rms91, _ = _hp_rms(foot, err, LONG_WAVELENGTH_M, start)
+    bump_err = level = None
     if bump is not None and foot.size:
         b0, b1 = bump
-        m = (grid > b1) & (grid < b1 + 5.0)
-        after, after_raw = _rms(hp[m]) * 1e3, _rms(hp_raw[m]) * 1e3
         on = (foot >= b0) & (foot <= b1)
-        base = (foot > b0 - 1.0) & (foot < b0)
-        if on.any() and base.any():
-            est = prof["height_m"][sel]
-            est_h = est[on].max() - np.median(est[base])
-            true_h = road[on].max() - np.median(road[base])
-            bump_err = abs(est_h - true_h) * 1e3
-    drift, drift_at = position_drift_10m(foot, pos_err)
-    grid91, hp91 = highpass_distance(foot, err, LONG_WAVELENGTH_M)
-    body91 = (grid91 > start) & (grid91 < grid91.max() - 1.0) if grid91.size else np.zeros(0, bool)
-    level = None
-    if bump is not None and foot.size:
-        b0, b1 = bump
         before = (foot > b0 - 1.0) & (foot < b0)
+        if on.any() and before.any():
+            est = prof["height_m"][sel]
+            est_h = est[on].max() - np.median(est[before])
+            true_h = road[on].max() - np.median(road[before])
+            bump_err = float(abs(est_h - true_h)) * 1e3
         after5 = (foot > b1) & (foot < b1 + 5.0)
         if before.any() and after5.any():
             level = _rms(err[after5] - np.median(err[before])) * 1e3
+    pos_err = prof["distance_m"][sel] - foot
+    drift, drift_at = position_drift_10m(foot, pos_err)
     return LaserScore(sensor_id, int(prof["utime"].size), float(np.mean(prof["valid"])) if prof["valid"].size else 0.0,
-                      _rms(hp[body]) * 1e3, _rms(hp_raw[body]) * 1e3, after, after_raw, bump_err, drift,
-                      float(np.mean(pos_err)) * 100 if pos_err.size else float("nan"), drift_at,
-                      _rms(hp91[body91]) * 1e3, level)
+                      rms, rms_raw, after, after_raw, bump_err, drift,
+                      float(np.mean(pos_err)) * 100 if pos_err.size else float("nan"), drift_at, rms91, level)
 
 
 def preview_rms_mm(cells) -> float | None:
