@@ -379,6 +379,19 @@ bool KalmanEstimator::valid_state(double speed_var, double speed_mps) const {
   return have_speed_ && speed_var < e.max_speed_sigma_mps * e.max_speed_sigma_mps && speed_mps >= e.min_speed_mps;
 }
 
+void KalmanEstimator::point_from_state(const LaserMount& m, double range_m, const F::Vec& x, double speed_var,
+                                       ProfilePoint* p) const {
+  // The laser's reading on the body's state at its instant (the filter's, or offline the
+  // smoother's): the road's height at the footprint and where the footprint is.
+  const RoadPoint r = road_point_exact(m, config_.vehicle.cg_height_m, config_.vehicle.cg_to_front_axle_m, range_m,
+                                       x(F::kZ), x(F::kTheta));
+  p->body_heave_m = x(F::kZ);
+  p->body_pitch_rad = x(F::kTheta);
+  p->height_m = r.height_m;
+  p->distance_m = x(F::kS) + r.footprint_ahead_of_axle_m;
+  p->valid = valid_state(speed_var, x(F::kV)) && std::isfinite(p->height_m) && std::isfinite(p->distance_m);
+}
+
 void KalmanEstimator::emit(const LaserSample& s, bool inertial_missing) {
   // Offline, the point waits for the smoother; the causal one still makes the road map.
   Pending* q = nullptr;
@@ -402,13 +415,7 @@ void KalmanEstimator::emit(const LaserSample& s, bool inertial_missing) {
   F::Vec x;
   double heave_var = 0.0, speed_var = 0.0;
   if (inertial_missing || !state_at(t, &x, &heave_var, &speed_var)) { map_.break_line(s.laser_index); return; }
-  const RoadPoint r = road_point_exact(m, config_.vehicle.cg_height_m, config_.vehicle.cg_to_front_axle_m,
-                                       s.distance_m, x(F::kZ), x(F::kTheta));
-  p.body_heave_m = x(F::kZ);
-  p.body_pitch_rad = x(F::kTheta);
-  p.height_m = r.height_m;
-  p.distance_m = x(F::kS) + r.footprint_ahead_of_axle_m;
-  p.valid = valid_state(speed_var, x(F::kV)) && std::isfinite(p.height_m) && std::isfinite(p.distance_m);
+  point_from_state(m, s.distance_m, x, speed_var, &p);
   if (q) q->smoothable = true;
   if (p.valid) {
     if (!remeasures_[li]) learn_roughness(p.distance_m, p.height_m);
@@ -564,16 +571,8 @@ void KalmanEstimator::release_smoothed(bool all) {
     p = q.point;
     F::Vec x;
     double speed_var = 0.0;
-    if (q.smoothable && smoothed_state_at(q.t, &x, &speed_var)) {
-      const LaserMount& m = mounts_[static_cast<size_t>(p.laser_index)];
-      const RoadPoint r = road_point_exact(m, config_.vehicle.cg_height_m, config_.vehicle.cg_to_front_axle_m,
-                                           q.range_m, x(F::kZ), x(F::kTheta));
-      p.body_heave_m = x(F::kZ);
-      p.body_pitch_rad = x(F::kTheta);
-      p.height_m = r.height_m;
-      p.distance_m = x(F::kS) + r.footprint_ahead_of_axle_m;
-      p.valid = valid_state(speed_var, x(F::kV)) && std::isfinite(p.height_m) && std::isfinite(p.distance_m);
-    }
+    if (q.smoothable && smoothed_state_at(q.t, &x, &speed_var))
+      point_from_state(mounts_[static_cast<size_t>(p.laser_index)], q.range_m, x, speed_var, &p);
     pending_->pop_front();
   }
   // Keep the newest final step: the points between it and the next are interpolated next time.

@@ -102,6 +102,8 @@ class KalmanEstimator {
   bool lasers_cover(int64_t utime) const;
   void fuse_lasers_at(int64_t utime);
   void emit(const LaserSample& s, bool inertial_missing);
+  void point_from_state(const LaserMount& m, double range_m, const HalfCarFilter::Vec& x, double speed_var,
+                        ProfilePoint* p) const;
   bool state_at(int64_t utime, HalfCarFilter::Vec* x, double* heave_var, double* speed_var) const;
   double road_at(double x_m, double* held) const;
   // The map's height, slope and join error (between laser samples) at x_m.
