@@ -10,12 +10,12 @@
 #include <utility>
 #include <vector>
 
-#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "calibrate/calibrator.hpp"
 #include "calibrate/laser2_residual.hpp"
 #include "config/config_loader.hpp"
+#include "estimator/command_line.hpp"
 #include "estimator/output_file.hpp"
 
 using namespace roadprofile;
@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
   bool quiet = false, no_time_offset = false;
   CLI::App app{kAbout, "roadprofile-calibrate"};
   app.footer(kFooter);
-  app.set_version_flag("--version", std::string("roadprofile-calibrate ") + RP_VERSION);
+  add_version(app, "roadprofile-calibrate");
   app.add_option("logs", logs, "logs of drives over a bump (LCM logs of the car's sensors)")->type_name("LOG");
   app.add_option("-c,--config", config_path, "YAML config with the nominal geometry and its uncertainties\n"
                                             "(default: config/paper_halfcar.yaml of this checkout)")->type_name("FILE");
@@ -63,13 +63,7 @@ int main(int argc, char** argv) {
   app.add_option("--laser", laser_id, "the laser to calibrate (default: the config's second)")->type_name("ID");
   app.add_flag("--no-time-offset", no_time_offset, "never solve the time offset");
   app.add_flag("-q,--quiet", quiet, "no progress");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
-    std::cerr << "roadprofile-calibrate: " << e.what() << " (see --help)\n";
-    return 2;
-  }
+  if (int code = 0; !parse_command_line(app, argc, argv, "roadprofile-calibrate", &code)) return code;
   opt.solve_time_offset = !no_time_offset;
   if (logs.empty()) {
     std::cerr << "roadprofile-calibrate: give one or more LOG files of drives over a bump (see --help)\n";

@@ -57,12 +57,11 @@ void KalmanEstimator::restart(int64_t utime) {
   while (!out_.empty() && out_.back().utime > utime) out_.pop_back();
   if (pending_)
     while (!pending_->empty() && pending_->back().point.utime > utime) pending_->pop_back();
-  retire_history();
+  drop_history();
   imu_.clear();
   corners_.clear();
   speeds_.clear();
   for (auto& l : lasers_) l.clear();
-  history_.clear();
   map_.clear();
   filter_.restart_body(0.0);
   last_imu_utime_ = last_corner_utime_ = last_speed_utime_ = INT64_MIN;
@@ -262,8 +261,7 @@ void KalmanEstimator::step(const ImuSample& imu, const CornerAccelSample* corner
       filter_.restart_body(std::min(d * 1e-6, 10.0));
       map_.clear();
       road_front_m_ = road_rear_m_ = 0.0;
-      retire_history();
-      history_.clear();
+      drop_history();
       gap_utime_ = imu.utime;
     } else {
       dt = d * 1e-6;
@@ -491,8 +489,7 @@ void KalmanEstimator::flush() {
 void KalmanEstimator::finish() {
   flush();
   if (!smoother_) return;
-  retire_history();
-  history_.clear();
+  drop_history();
   release_smoothed(true);
 }
 
@@ -529,9 +526,10 @@ void KalmanEstimator::retire(const Step& st) {
   r.P_post = st.P;
 }
 
-void KalmanEstimator::retire_history() {
-  if (!smoother_) return;
-  for (size_t k = 0; k < history_.size(); ++k) retire(history_[k]);
+void KalmanEstimator::drop_history() {
+  // Offline, every step still in the history is final now: the smoother takes them.
+  if (smoother_)
+    for (size_t k = 0; k < history_.size(); ++k) retire(history_[k]);
   history_.clear();
 }
 

@@ -88,7 +88,7 @@ class KalmanEstimator {
   };
   void record_prior(Step* st) const;
   void retire(const Step& st);
-  void retire_history();
+  void drop_history();
   void release_smoothed(bool all);
   bool smoothed_state_at(int64_t t, HalfCarFilter::Vec* x, double* speed_var) const;
   void advance();

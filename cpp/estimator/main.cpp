@@ -17,9 +17,8 @@
 #include "config/config_loader.hpp"
 #include "estimator/channel_socket_filter.hpp"
 #include "estimator/log_file_check.hpp"
-#include <CLI/CLI.hpp>
-
 #include "estimator/offline_travel.hpp"
+#include "estimator/command_line.hpp"
 #include "estimator/output_file.hpp"
 #include "estimator/estimator_node.hpp"
 
@@ -258,7 +257,7 @@ int main(int argc, char** argv) {
   double lag_s = 20.0;  // mode kalman offline: each point smoothed with at least this much later data
   CLI::App app{kAbout, "roadprofile-estimator"};
   app.footer(kFooter);
-  app.set_version_flag("--version", std::string("roadprofile-estimator ") + RP_VERSION);
+  add_version(app, "roadprofile-estimator");
   app.add_option("-c,--config", config_path, "YAML config (default: config/paper_halfcar.yaml of this checkout)")->type_name("FILE");
   app.add_option("--mode", mode, "override estimator.mode: kalman, complementary or paper")->type_name("MODE");
   app.add_option("--lcm-url", url, "LCM URL (default: $LCM_DEFAULT_URL as for LCM's own tools, else the config's\n"
@@ -289,13 +288,7 @@ int main(int argc, char** argv) {
   std::string check_path;
   app.add_option("--check-config", check_path, "validate this config and print it as the estimator resolves it\n"
                                                "(every key, its value and unit), then exit")->type_name("FILE");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
-    std::cerr << "roadprofile-estimator: " << e.what() << " (see --help)\n";
-    return 2;
-  }
+  if (int code = 0; !parse_command_line(app, argc, argv, "roadprofile-estimator", &code)) return code;
   const bool socket_filter = !no_socket_filter;
   if (!check_path.empty()) {
     try {
