@@ -211,6 +211,7 @@ void HalfCarFilter::propagate_covariance(const Mat& phi, const Mat& q) {
   P_.topRightCorner<M, R>() = cross;
   P_.bottomLeftCorner<R, M>() = cross.transpose();
   P_ += q;
+  symmetric();  // (f P) f' rounds its two triangles differently
 }
 
 double HalfCarFilter::acceleration(int row, const Input& u) const {
@@ -219,8 +220,12 @@ double HalfCarFilter::acceleration(int row, const Input& u) const {
 
 
 bool HalfCarFilter::scalar_update(const Row& H, double innovation, double variance) {
-  // P is kept in its lower triangle while updates go on (symmetric() makes it whole again).
-  const Eigen::Matrix<double, N, 1> PHt = P_.selfadjointView<Eigen::Lower>() * H.transpose();
+  // P is kept whole: at this size the plain products vectorise, where the self-adjoint kernels
+  // do not.
+  // Most rows touch a few states (the gyro's two): only their columns of P are summed.
+  Eigen::Matrix<double, N, 1> PHt = Eigen::Matrix<double, N, 1>::Zero();
+  for (int j = 0; j < N; ++j)
+    if (H(j) != 0.0) PHt.noalias() += P_.col(j) * H(j);
   const double S = H.dot(PHt) + variance;
   if (innov_index_ < 7) {
     innov_[innov_index_] = innovation;
@@ -231,7 +236,8 @@ bool HalfCarFilter::scalar_update(const Row& H, double innovation, double varian
   if (innovation * innovation > gate_sigma_ * gate_sigma_ * S) return false;  // an outlier
   const Eigen::Matrix<double, N, 1> K = PHt / S;
   x_.noalias() += K * innovation;
-  P_.selfadjointView<Eigen::Lower>().rankUpdate(PHt, -1.0 / S);
+  const Row Kt = PHt.transpose() / S;
+  P_.noalias() -= PHt * Kt;  // column by column; symmetric() evens out the rounding
   return true;
 }
 
