@@ -30,8 +30,12 @@ find_package(Java 11 REQUIRED COMPONENTS Development)
 include(UseJava)
 find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 CONFIG REQUIRED)
+# sd_notify: READY and the watchdog of the estimator's systemd unit.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 
 enable_testing()
 add_subdirectory(lcmtypes)
 add_subdirectory(cpp)
 add_subdirectory(tests/cpp)
+include(cmake/Install.cmake)

@@ -27,10 +27,10 @@ target_link_libraries(rp_core PUBLIC Eigen3::Eigen)
 # YAML configuration loader (strict keys).
 add_library(rp_config STATIC config/config_loader.cpp config/yaml_edit.cpp)
 target_link_libraries(rp_config PUBLIC rp_core PRIVATE yaml-cpp)
+target_compile_definitions(rp_config PRIVATE RP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(rp-bus-floor tools/bus_floor.cpp)
 target_link_libraries(rp-bus-floor PRIVATE rp_estimator_node rp_config lcm)
-target_compile_definitions(rp-bus-floor PRIVATE RP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_executable(rp-lcm-echo tools/lcm_echo.cpp)
 target_link_libraries(rp-lcm-echo PRIVATE roadprofile_lcmtypes lcm)
 add_executable(rp-log-copy tools/log_copy.cpp)  # the replay benchmark's floor
@@ -56,15 +56,13 @@ add_library(rp_estimator_node STATIC estimator/message_codec.cpp estimator/estim
             estimator/channel_socket_filter.cpp estimator/log_file_check.cpp estimator/output_file.cpp)
 target_link_libraries(rp_estimator_node PUBLIC rp_core roadprofile_lcmtypes lcm)
 add_executable(roadprofile-estimator estimator/main.cpp)
-target_link_libraries(roadprofile-estimator PRIVATE rp_estimator_node rp_config lcm CLI11::CLI11)
-target_compile_definitions(roadprofile-estimator PRIVATE RP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(roadprofile-estimator PRIVATE rp_estimator_node rp_config lcm CLI11::CLI11 PkgConfig::SYSTEMD)
 
 # Calibration of laser geometry (Ceres, OpenCV for the coarse alignment).
 add_library(rp_calibrate STATIC calibrate/calibration_data.cpp calibrate/calibrator.cpp)
 target_link_libraries(rp_calibrate PUBLIC rp_core rp_config rp_estimator_node Ceres::ceres OpenCV::core_imgproc lcm)
 add_executable(roadprofile-calibrate calibrate/main.cpp)
 target_link_libraries(roadprofile-calibrate PRIVATE rp_calibrate rp_config CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_compile_definitions(roadprofile-calibrate PRIVATE RP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Benchmarks (separate from the tests).
 add_executable(rp-soak bench/soak.cpp)

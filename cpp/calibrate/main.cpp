@@ -45,7 +45,7 @@ int refuse(const std::string& why) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_path = std::string(RP_SOURCE_DIR) + "/config/paper_halfcar.yaml";
+  std::string config_path = default_config_path();
   std::string out_config = "calibrated.yaml", summary_path, csv_path, json_path, laser_id;
   std::vector<std::string> logs;
   CalibrationOptions opt;
@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
   add_version(app, "roadprofile-calibrate");
   app.add_option("logs", logs, "logs of drives over a bump (LCM logs of the car's sensors)")->type_name("LOG");
   app.add_option("-c,--config", config_path, "YAML config with the nominal geometry and its uncertainties\n"
-                                            "(default: config/paper_halfcar.yaml of this checkout)")->type_name("FILE");
+                                            "(default: paper_halfcar.yaml, installed or of this checkout)")->type_name("FILE");
   app.add_option("-o,--output", out_config, "write the calibrated config here (default: calibrated.yaml)")->type_name("FILE");
   app.add_option("--summary", summary_path, "also write the summary here")->type_name("FILE");
   app.add_option("--csv", csv_path, "profiles before/after, for `roadprofile plot-calibration`")->type_name("FILE");

@@ -1,5 +1,7 @@
 #include "config/config_loader.hpp"
 
+#include <sys/stat.h>
+#include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -10,6 +12,22 @@
 #include <vector>
 
 namespace roadprofile {
+
+std::string default_config_path() {
+  const char* kName = "paper_halfcar.yaml";
+  char exe[4096];
+  const ssize_t n = readlink("/proc/self/exe", exe, sizeof(exe) - 1);
+  if (n > 0) {
+    exe[n] = 0;
+    const std::string p(exe);
+    const std::string prefix = p.substr(0, p.rfind('/')) + "/..";  // <prefix>/bin/<command>
+    const std::string installed = prefix + "/share/roadprofile/config/" + kName;
+    struct stat st;
+    if (stat(installed.c_str(), &st) == 0) return installed;
+  }
+  return std::string(RP_SOURCE_DIR) + "/config/" + kName;
+}
+
 namespace {
 
 size_t edit_distance(const std::string& a, const std::string& b) {

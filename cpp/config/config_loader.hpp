@@ -15,6 +15,10 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The config a command uses when given none: installed, <prefix>/share/roadprofile/config/ next to
+// the executable's <prefix>/bin; in a build tree, config/ of the checkout it was built from.
+std::string default_config_path();
+
 // Throws ConfigError.
 SystemConfig load_config(const std::string& path);
 SystemConfig parse_config(const std::string& yaml_text, const std::string& source_name);

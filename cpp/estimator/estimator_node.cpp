@@ -92,6 +92,7 @@ void EstimatorNode::on_message(const std::string& channel, const void* data, int
     case Kind::kLaser: {
       LaserSample s;
       if (!decode_laser(data, size, r.laser_index, &s)) { ++c.rejected_count; ++c.counted_since_accepted; return; }
+      ++lasers_decoded_;
       const InputResult res = est_.add_laser(s, &point_);
       count(r, res, s.utime);
       if (!est_.deferred_output() && (res == InputResult::kAccepted || res == InputResult::kInvalid)) {

@@ -30,6 +30,8 @@ class EstimatorNode {
   std::vector<std::string> input_channels() const;
   const std::vector<ChannelCounts>& counts() const { return counts_; }
   int64_t profiles_published() const { return profiles_published_; }
+  // Laser messages that decoded: each is owed a ROAD_PROFILE point.
+  int64_t lasers_decoded() const { return lasers_decoded_; }
   // The newest status in one line (state, faults by name, input rates, points published): what
   // the live process logs every few seconds.
   const std::string& health() const { return health_; }
@@ -57,7 +59,7 @@ class EstimatorNode {
   int64_t last_status_utime_ = INT64_MIN;
   int64_t status_period_us_;
   int64_t gap_us_;  // a longer gap in a channel's samples is an outage or a clock jump, not drops
-  int64_t profiles_published_ = 0;
+  int64_t profiles_published_ = 0, lasers_decoded_ = 0;
   std::string health_ = "STARTING, no status yet";
   // Arrival time of the newest message, and whether one came since the last clock tick: a
   // stream quiet for the reorder window is flushed.

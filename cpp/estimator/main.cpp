@@ -1,7 +1,9 @@
 // roadprofile-estimator: the in-car process. Live on LCM, or replaying a log as fast as possible.
 #include <lcm/lcm-cpp.hpp>
 #include <sched.h>
-#include <sys/stat.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
+#include <systemd/sd-daemon.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -39,22 +41,6 @@ through and the outputs added.)";
 const char* kFooter = R"(
 Exit codes: 0 done; 1 an output could not be written or LCM could not be opened; 2 a bad
 argument, config or input log (one line says which and why).)";
-
-std::string default_config() {
-  char exe[4096];
-  const ssize_t n = readlink("/proc/self/exe", exe, sizeof(exe) - 1);
-  if (n > 0) {
-    exe[n] = 0;
-    std::string p(exe);
-    // build/bin/roadprofile-estimator -> <checkout>/config/paper_halfcar.yaml
-    for (int up = 0; up < 3; ++up) p = p.substr(0, p.rfind('/'));
-    const std::string c = p + "/config/paper_halfcar.yaml";
-    struct stat st;
-    if (stat(c.c_str(), &st) == 0) return c;
-  }
-  // Built from this checkout: its config.
-  return std::string(RP_SOURCE_DIR) + "/config/paper_halfcar.yaml";
-}
 
 int64_t now_utime() {
   return std::chrono::duration_cast<std::chrono::microseconds>(
@@ -169,8 +155,59 @@ bool pin_to_core(int core) {
   return sched_setaffinity(0, sizeof(set), &set) == 0;
 }
 
+// SCHED_FIFO at `priority` and all memory locked, before LCM starts its receive thread (which
+// inherits the policy). False with a one-line reason naming what is missing.
+bool go_realtime(int priority, std::string* why) {
+  sched_param sp{};
+  sp.sched_priority = priority;
+  if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+    rlimit rl{};
+    getrlimit(RLIMIT_RTPRIO, &rl);
+    *why = "SCHED_FIFO at priority " + std::to_string(priority) + " refused (" + std::strerror(errno) +
+           "): it needs CAP_SYS_NICE or an RLIMIT_RTPRIO of at least " + std::to_string(priority) + " (it is " +
+           (rl.rlim_cur == RLIM_INFINITY ? std::string("unlimited") : std::to_string(rl.rlim_cur)) +
+           "); the systemd unit grants it with AmbientCapabilities=CAP_SYS_NICE";
+    return false;
+  }
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    *why = std::string("locking memory refused (") + std::strerror(errno) +
+           "): it needs CAP_IPC_LOCK or LimitMEMLOCK=infinity (ulimit -l unlimited)";
+    return false;
+  }
+  return true;
+}
+
+// systemd's notify protocol (sd_notify; nothing happens when not started by systemd): READY once
+// subscribed, a watchdog ping from the main loop while it keeps handling what arrives, STATUS with
+// the health line.
+class ServiceNotifier {
+ public:
+  ServiceNotifier() {
+    uint64_t usec = 0;
+    if (sd_watchdog_enabled(0, &usec) > 0) interval_us_ = static_cast<int64_t>(usec / 2);
+  }
+  void ready(const std::string& status) { sd_notifyf(0, "READY=1\nSTATUS=%s", status.c_str()); }
+  void status(const std::string& status) { sd_notifyf(0, "STATUS=%s", status.c_str()); }
+  void stopping() { sd_notify(0, "STOPPING=1"); }
+  // Once per pass of the main loop. The ping says the loop runs and turns its input into output:
+  // no laser message decoded since the last ping, or some profile point published since. A loop
+  // stuck in a handler, or a fusion that stopped publishing while lasers come, gets no ping.
+  // (Silent sensors are a fault on ESTIMATOR_STATUS, not a reason to restart.)
+  void loop_pass(int64_t now_us, int64_t lasers_decoded, int64_t points_published) {
+    if (interval_us_ <= 0 || now_us - last_ping_us_ < interval_us_) return;
+    if (lasers_decoded != lasers_at_ping_ && points_published == points_at_ping_) return;
+    sd_notify(0, "WATCHDOG=1");
+    last_ping_us_ = now_us;
+    lasers_at_ping_ = lasers_decoded;
+    points_at_ping_ = points_published;
+  }
+
+ private:
+  int64_t interval_us_ = 0, last_ping_us_ = 0, lasers_at_ping_ = 0, points_at_ping_ = 0;
+};
+
 int live(const SystemConfig& config, const std::string& url, int queue, int cpu, bool socket_filter, bool quiet,
-         double health_s) {
+         double health_s, int realtime_priority) {
   // LCM creates its receive thread at the first subscription, with this thread's affinity: both
   // stay on core N with --cpu N, and on the start core by default. Why by default: every sensor
   // message is handed from LCM's receive thread to this one, and a wake-up across cores costs
@@ -189,6 +226,13 @@ int live(const SystemConfig& config, const std::string& url, int queue, int cpu,
     std::cerr << "roadprofile-estimator: cannot run on CPU " << cpu << ": " << std::strerror(errno)
               << " (see nproc for the cores there are)\n";
     return 2;
+  }
+  if (realtime_priority > 0) {
+    std::string why;
+    if (!go_realtime(realtime_priority, &why)) {
+      std::cerr << "roadprofile-estimator: --realtime-priority: " << why << "\n";
+      return 1;
+    }
   }
   lcm::LCM lc(url);
   if (!lc.good()) {
@@ -231,18 +275,30 @@ int live(const SystemConfig& config, const std::string& url, int queue, int cpu,
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   if (!quiet) std::fprintf(stderr, "roadprofile-estimator: live on %s, mode %s\n", url.c_str(), to_string(config.estimator.mode).c_str());
+  ServiceNotifier service;
+  service.ready("subscribed to " + std::to_string(node.input_channels().size()) + " input channels on " + url);
   // A health line every health_s on stderr: `journalctl -u roadprofile-estimator` shows it.
   const int64_t health_us = static_cast<int64_t>(health_s * 1e6);
   int64_t next_health = now_utime() + health_us;
   while (!g_stop) {
-    lc.handleTimeout(50);
+    const int handled = lc.handleTimeout(50);
+    if (handled < 0 && (g_stop || errno == EINTR)) continue;  // a signal: stop, or go on
+    if (handled < 0) {
+      std::fprintf(stderr, "roadprofile-estimator: LCM failed while receiving (%s); exiting so that it can be restarted\n",
+                   std::strerror(errno));
+      service.stopping();
+      return 1;
+    }
     const int64_t now = now_utime();
     node.on_clock(now);
-    if (!quiet && health_us > 0 && now >= next_health) {
-      std::fprintf(stderr, "roadprofile-estimator: %s\n", node.health().c_str());
+    service.loop_pass(now, node.lasers_decoded(), node.profiles_published());
+    if (health_us > 0 && now >= next_health) {
+      if (!quiet) std::fprintf(stderr, "roadprofile-estimator: %s\n", node.health().c_str());
+      service.status(node.health());
       next_health = now + health_us;
     }
   }
+  service.stopping();
   if (!quiet) std::fprintf(stderr, "roadprofile-estimator: stopped after %lld profile points\n",
                            static_cast<long long>(node.profiles_published()));
   return 0;
@@ -258,7 +314,7 @@ int main(int argc, char** argv) {
   CLI::App app{kAbout, "roadprofile-estimator"};
   app.footer(kFooter);
   add_version(app, "roadprofile-estimator");
-  app.add_option("-c,--config", config_path, "YAML config (default: config/paper_halfcar.yaml of this checkout)")->type_name("FILE");
+  app.add_option("-c,--config", config_path, "YAML config (default: paper_halfcar.yaml, installed or of this checkout)")->type_name("FILE");
   app.add_option("--mode", mode, "override estimator.mode: kalman, complementary or paper")->type_name("MODE");
   app.add_option("--lcm-url", url, "LCM URL (default: $LCM_DEFAULT_URL as for LCM's own tools, else the config's\n"
                                     "estimator.lcm_url: udpm on loopback with ttl=0)")->type_name("URL");
@@ -285,6 +341,11 @@ int main(int argc, char** argv) {
   double health_s = 10.0;
   app.add_option("--health-s", health_s, "live: a health line on stderr this often (state, faults, input rates;\n"
                                          "journalctl shows it); 0: none (default 10)")->check(CLI::Range(0.0, 3600.0))->type_name("S");
+  int realtime_priority = 0;
+  app.add_option("--realtime-priority", realtime_priority,
+                 "live: run with SCHED_FIFO at this priority (1-99) and all memory locked; needs\n"
+                 "CAP_SYS_NICE and CAP_IPC_LOCK (the systemd unit grants them). Default: normal scheduling")
+      ->check(CLI::Range(1, 99))->type_name("N");
   std::string check_path;
   app.add_option("--check-config", check_path, "validate this config and print it as the estimator resolves it\n"
                                                "(every key, its value and unit), then exit")->type_name("FILE");
@@ -310,7 +371,7 @@ int main(int argc, char** argv) {
   }
   SystemConfig config;
   try {
-    config = load_config(config_path.empty() ? default_config() : config_path);
+    config = load_config(config_path.empty() ? default_config_path() : config_path);
   } catch (const ConfigError& e) {
     std::cerr << "roadprofile-estimator: " << e.what() << "\n";
     return 2;
@@ -327,5 +388,6 @@ int main(int argc, char** argv) {
   // As LCM's own tools (lcm-logger, lcm-spy) choose their bus: the option, then the variable.
   const char* env_url = std::getenv("LCM_DEFAULT_URL");
   if (url.empty() && env_url && *env_url) url = env_url;
-  return live(config, url.empty() ? config.estimator.lcm_url : url, queue, cpu, socket_filter, quiet, health_s);
+  return live(config, url.empty() ? config.estimator.lcm_url : url, queue, cpu, socket_filter, quiet, health_s,
+              realtime_priority);
 }

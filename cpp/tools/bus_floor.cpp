@@ -51,7 +51,7 @@ struct Floor {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string url, config_path = std::string(RP_SOURCE_DIR) + "/config/paper_halfcar.yaml";
+  std::string url, config_path = default_config_path();
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--lcm-url") url = argv[i + 1];

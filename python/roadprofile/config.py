@@ -12,6 +12,11 @@ ConfigError = _core.ConfigError
 
 
 def default_config_path() -> str:
+    """config/paper_halfcar.yaml of this checkout, or <prefix>/share/roadprofile/config/ installed."""
+    from roadprofile.lcm_util import installed_prefix
+    prefix = installed_prefix()
+    if prefix is not None:
+        return str(prefix / "share" / "roadprofile" / "config" / "paper_halfcar.yaml")
     return str(Path(__file__).resolve().parents[2] / "config" / "paper_halfcar.yaml")
 
 

@@ -16,15 +16,20 @@ import time
 from pathlib import Path
 
 from roadprofile.cli_common import HelpFormatter, add_moved, add_version
-from roadprofile.lcm_util import binary, isolated_url, lcm_env, real_lcm_binary, repo_root
+from roadprofile.lcm_util import binary, installed_prefix, isolated_url, lcm_env, real_lcm_binary, repo_root
+
+
+def default_output() -> str:
+    # Installed, the prefix is not the user's to write into.
+    return "roadprofile-demo" if installed_prefix() is not None else str(repo_root() / "out" / "demo")
 
 
 def add_parser(sub):
     p = sub.add_parser("demo", help="plant + estimator live on LCM, a log, plots and the accuracy summary",
                        description=__doc__, formatter_class=HelpFormatter)
     add_version(p, "roadprofile demo")
-    p.add_argument("-o", "--output", default=str(repo_root() / "out" / "demo"), metavar="FOLDER",
-                   help="output folder (default: out/demo)")
+    p.add_argument("-o", "--output", default=default_output(), metavar="FOLDER",
+                   help="output folder (default: out/demo of the checkout; installed: ./roadprofile-demo)")
     add_moved(p, "--out", "-o/--output")
     p.add_argument("--speed-kph", type=float, default=30.0, help="speed over the paper's bump (default 30)")
     p.add_argument("--speed", type=float, default=1.0, help="times faster than real time (default 1)")

@@ -5,7 +5,6 @@ from __future__ import annotations
 import os
 import random
 import sys
-import sysconfig
 from pathlib import Path
 
 import roadprofile
@@ -71,7 +70,10 @@ def isolated_url(port: int | None = None) -> str:
 
 
 def lcm_site_dir() -> Path:
-    return Path(sysconfig.get_paths()["purelib"])
+    """The folder that holds LCM's wheel: the lcm module and its bin/, lib/ and share/java/. In a
+    venv that is site-packages; installed (cmake --install), <prefix>/lib/roadprofile/site."""
+    import lcm
+    return Path(lcm.__file__).resolve().parents[1]
 
 
 def real_lcm_binary(name: str) -> str:
@@ -98,15 +100,31 @@ def build_dir() -> Path:
     return Path(os.environ.get("RP_BUILD", repo_root() / "build"))
 
 
+def installed_prefix() -> Path | None:
+    """The install prefix when this package runs installed (<prefix>/lib/roadprofile/site/roadprofile),
+    else None (a checkout)."""
+    here = Path(__file__).resolve().parent
+    prefix = here.parents[3]
+    if here.parent.name == "site" and (prefix / "share" / "roadprofile").is_dir():
+        return prefix
+    return None
+
+
 def binary(name: str) -> str:
-    """Path of one of the project's executables in build/bin."""
+    """Path of one of the project's executables: build/bin of a checkout, or <prefix>/bin installed."""
     p = build_dir() / "bin" / name
+    prefix = installed_prefix()
+    if not p.exists() and prefix is not None and (prefix / "bin" / name).exists():
+        p = prefix / "bin" / name
     if not p.exists():
         sys.exit(f"roadprofile: {p} not found: build first (./tools/test or ./tools/demo build everything)")
     return str(p)
 
 
 def types_jar() -> str:
+    prefix = installed_prefix()
+    if prefix is not None:
+        return str(prefix / "share" / "java" / "roadprofile_lcmtypes.jar")
     return str(build_dir() / "java" / "roadprofile_lcmtypes.jar")
 
 
