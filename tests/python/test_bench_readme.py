@@ -19,10 +19,13 @@ Made by `./tools/bench` on 2030-01-02T03:04:05+00:00, commit abc1234, Some CPU (
 
 ## Estimator accuracy
 
-| scenario | RMS |
-|---|---|
-| bump | 0.11 |
+| scenario | mode | RMS mm | after-bump RMS mm | bump height err mm | position drift / 10 m cm | preview RMS mm |
+|---|---|---|---|---|---|---|
+| bump | raw | 2.29 (2.30) | 6.18 (6.20) | - | - | - |
+| bump | complementary | 0.11 (0.16) ✓ | 0.13 (0.17) ✓ | 0.19 (0.64) ✓ | 3.23 (7.68) ✓ | 0.13 (0.18) |
 """
+
+ROW = "| bump | complementary | 0.11 (0.16) ✓ |"
 
 README = """# Title
 
@@ -43,13 +46,16 @@ Between.
 <!-- bench:calibration -->
 old table
 <!-- /bench:calibration -->
+
+<!-- bench:summary -->
+<!-- /bench:summary -->
 """
 
 
 def test_every_marked_block_takes_the_results_and_the_prose_stays():
     out = splice(README, blocks_from_results(RESULTS))
     assert "(<!-- bench:run -->commit abc1234, 2030-01-02T03:04:05+00:00<!-- /bench:run -->; details)" in out
-    assert "| bump | 0.11 |" in out and "9.99" not in out
+    assert ROW in out and "9.99" not in out
     assert "- plant: **99x real time**" in out and "1x\n" not in out
     assert "| a | b |" in out and "old table" not in out
     for prose in ("# Title", "Prose that stays.", "Between."):
@@ -72,7 +78,18 @@ def test_the_position_references_get_their_own_block_when_the_results_have_them(
     results = RESULTS + "\n## Position references\n\n| scenario | GPS mean |\n| bump | 2.97 |\n"
     blocks = blocks_from_results(results)
     assert "2.97" in blocks["positions"] and "2.97" not in blocks["accuracy"]
-    assert "| bump | 0.11 |" in blocks["accuracy"]
+    assert ROW in blocks["accuracy"]
     assert "positions" not in blocks_from_results(RESULTS)
     readme = README + "\n<!-- bench:positions -->\nold\n<!-- /bench:positions -->\n"
     assert "| bump | 2.97 |" in splice(readme, blocks)
+
+
+def test_the_readmes_summary_is_made_from_the_accuracy_table():
+    # Per scenario: raw, paper and default-mode heights (medians), the default mode's position.
+    summary = blocks_from_results(RESULTS)["summary"]
+    assert "| bump | 2.29 | - | **0.11** | 3.23 | - |" in summary.splitlines()
+    out = splice("a\n<!-- bench:summary -->\nold\n<!-- /bench:summary -->\nb", blocks_from_results(RESULTS),
+                 ["summary"])
+    assert "**0.11**" in out and "old" not in out
+    with pytest.raises(ValueError, match="scenario"):
+        blocks_from_results(RESULTS.replace("| scenario | mode |", "| what | mode |"))

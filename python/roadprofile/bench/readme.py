@@ -1,10 +1,12 @@
-"""Copy the figures of the last benchmark run (bench/results/results.md) into the README.
+"""Copy the figures of the last benchmark run (bench/results/results.md) into the README and
+docs/accuracy.md.
 
-The README marks each generated block with HTML comments, <!-- bench:NAME --> ... <!-- /bench:NAME -->
+Each generated block is marked with HTML comments, <!-- bench:NAME --> ... <!-- /bench:NAME -->
 (invisible when rendered): `run` (commit and date), `accuracy` (the table and its legend),
 `speed` (the speed and resource bullets), `calibration` (the Monte Carlo table and lines),
-`positions` (the position references' table, when the results have it). Only those blocks
-change; the prose around them is the README's own.
+`positions` (the position references' table, when the results have it), and `summary` (the
+README's short table, made from the accuracy table). Only those blocks change; the prose around
+them is the documents' own.
 
     python -m roadprofile.bench.readme [--check]
 """
@@ -18,7 +20,45 @@ from pathlib import Path
 
 from roadprofile.lcm_util import repo_root
 
-BLOCKS = ("run", "accuracy", "speed", "calibration", "positions")
+BLOCKS = ("run", "accuracy", "speed", "calibration", "positions", "summary")
+# Which blocks each document carries.
+DOCUMENTS = {"README.md": ("run", "summary"),
+             "docs/accuracy.md": ("run", "accuracy", "speed", "calibration", "positions")}
+
+
+def _median(cell: str) -> str:
+    """'0.13 (0.16) ✓' -> '0.13'."""
+    return cell.split()[0] if cell.strip() and cell.strip() != "-" else "-"
+
+
+def summary_from_accuracy(accuracy: str) -> str:
+    """The README's table: per scenario, the height RMS of the raw signal, the paper's method and
+    the default mode, and the position drift of the default mode causal and offline."""
+    rows: dict[str, dict[str, list[str]]] = {}
+    header = None
+    for line in accuracy.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) < 6 or set(line.replace("|", "").strip()) <= set("-: "):
+            continue
+        if cells[0] == "scenario":
+            header = cells
+            continue
+        if header:
+            rows.setdefault(cells[0], {})[cells[1]] = cells
+    if not header:
+        raise ValueError("the accuracy section has no table with a 'scenario' header")
+    rms, pos = header.index("RMS mm"), header.index("position drift / 10 m cm")
+    modes = {m for r in rows.values() for m in r}
+    default = next((m for m in ("kalman", "complementary") if m in modes), None)
+    if default is None:
+        raise ValueError("the accuracy table has no default-mode rows")
+    out = [f"| scenario | raw mm | paper mm | roadprofile mm | position cm per 10 m | offline position |",
+           "|---|---|---|---|---|---|"]
+    for name, r in rows.items():
+        get = lambda mode, col: _median(r[mode][col]) if mode in r else "-"  # noqa: E731
+        out.append(f"| {name} | {get('raw', rms)} | {get('paper', rms)} | **{get(default, rms)}** | "
+                   f"{get(default, pos)} | {get('offline', pos)} |")
+    return "\n".join(out)
 
 
 def blocks_from_results(results_md: str) -> dict:
@@ -45,16 +85,20 @@ def blocks_from_results(results_md: str) -> dict:
               "calibration": section("Calibration", "Estimator accuracy")}
     if positions:
         blocks["positions"] = section("Position references", None)
+    blocks["summary"] = summary_from_accuracy(blocks["accuracy"])
     return blocks
 
 
-def splice(readme: str, blocks: dict) -> str:
-    """The README with each marked block's content replaced (inline markers stay inline)."""
+def splice(readme: str, blocks: dict, names=None) -> str:
+    """The document with each marked block's content replaced (inline markers stay inline);
+    `names`: only these blocks (default: all of `blocks`)."""
     for name, text in blocks.items():
+        if names is not None and name not in names:
+            continue
         pattern = re.compile(rf"(<!-- bench:{name} -->)(.*?)(<!-- /bench:{name} -->)", re.S)
         found = pattern.search(readme)
         if not found:
-            raise ValueError(f"README has no <!-- bench:{name} --> ... <!-- /bench:{name} --> block")
+            raise ValueError(f"the document has no <!-- bench:{name} --> ... <!-- /bench:{name} --> block")
         inline = "\n" not in found.group(2)
         body = text if inline else f"\n{text}\n"
         readme = readme[:found.start(2)] + body + readme[found.end(2):]
@@ -66,18 +110,24 @@ def main(argv=None) -> int:
     p.add_argument("--check", action="store_true", help="only say whether the README is up to date (exit 1 if not)")
     a = p.parse_args(argv)
     root = repo_root()
-    readme_path, results_path = root / "README.md", root / "bench" / "results" / "results.md"
+    results_path = root / "bench" / "results" / "results.md"
     if not results_path.is_file():
         print(f"{results_path}: not found; run ./tools/bench first", file=sys.stderr)
         return 2
-    new = splice(readme_path.read_text(), blocks_from_results(results_path.read_text()))
+    blocks = blocks_from_results(results_path.read_text())
+    stale = []
+    for rel, names in DOCUMENTS.items():
+        path = root / rel
+        new = splice(path.read_text(), blocks, [n for n in names if n in blocks])
+        if new != path.read_text():
+            stale.append(rel)
+            if not a.check:
+                Path(path).write_text(new)
     if a.check:
-        same = new == readme_path.read_text()
-        print("README figures match bench/results/results.md" if same else
-              "README figures differ from bench/results/results.md: run python -m roadprofile.bench.readme")
-        return 0 if same else 1
-    Path(readme_path).write_text(new)
-    print(f"README: figures from {results_path}")
+        print("README and docs/accuracy.md figures match bench/results/results.md" if not stale else
+              f"{', '.join(stale)}: figures differ from bench/results/results.md: run python -m roadprofile.bench.readme")
+        return 1 if stale else 0
+    print(f"{', '.join(DOCUMENTS)}: figures from {results_path}")
     return 0
 
 
