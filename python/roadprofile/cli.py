@@ -24,11 +24,13 @@ def main(argv: list[str] | None = None) -> int:
     if not args.command:
         parser.print_help()
         return 2
+    from roadprofile.lcm_util import MissingProgram
     from roadprofile.outputs import OutputError
     try:
         return args.run(args)
-    except OutputError as exc:
-        # An output that cannot be written: one line, no traceback, nothing half-written.
+    except (OutputError, MissingProgram) as exc:
+        # An output that cannot be written, a program not installed: one line, no traceback,
+        # nothing half-written.
         print(f"roadprofile {args.command}: error: {exc}", file=sys.stderr)
         return 1
 

@@ -76,6 +76,10 @@ def lcm_site_dir() -> Path:
     return Path(lcm.__file__).resolve().parents[1]
 
 
+class MissingProgram(FileNotFoundError):
+    """A program of the LCM wheel or of the build is not where it should be (one line)."""
+
+
 def real_lcm_binary(name: str) -> str:
     """Path of the real lcm-logger / lcm-logplayer / lcm-spy program shipped in the lcm wheel.
 
@@ -84,7 +88,8 @@ def real_lcm_binary(name: str) -> str:
     """
     p = lcm_site_dir() / "bin" / name
     if not p.exists():
-        raise FileNotFoundError(f"{p} not found: is the lcm wheel installed in this environment?")
+        raise MissingProgram(f"{p} not found: is the lcm wheel installed in this environment? "
+                             "(./tools/bootstrap installs it into .venv)")
     return str(p)
 
 

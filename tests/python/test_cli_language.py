@@ -81,3 +81,10 @@ def test_a_bad_option_of_a_cpp_command_is_one_line(bin_dir, tool):
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "--no-such-option" in lines[0], r.stderr
+
+
+def test_a_program_that_is_not_installed_is_named_in_one_line():
+    from roadprofile.lcm_util import MissingProgram, real_lcm_binary
+    with pytest.raises(MissingProgram) as exc:
+        real_lcm_binary("lcm-no-such-program")
+    assert "lcm-no-such-program not found" in str(exc.value) and "\n" not in str(exc.value)
