@@ -52,7 +52,8 @@ foreach(unit roadprofile-estimator roadprofile-recorder)
     file(INSTALL \"${CMAKE_BINARY_DIR}/deploy/${unit}.service\" DESTINATION \"\${CMAKE_INSTALL_PREFIX}/lib/systemd/system\")
   ")
 endforeach()
-install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/docs/deployment.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/docs/deployment.md ${PROJECT_SOURCE_DIR}/docs/calibration.md
+        DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
 # The Debian package: roadprofile_<version>_<arch>.deb, installed under /usr.
 set(CPACK_GENERATOR DEB)

@@ -88,7 +88,8 @@ def test_the_debian_package_holds_the_programs_configs_types_and_units(tmp_path)
     assert [d.name for d in debs] == [f"roadprofile_{roadprofile.__version__}_{arch}.deb"]
     files = set(re.findall(r"\s\./(\S+)", run(["dpkg-deb", "-c", debs[0]]).stdout))
     for rel in ["usr/bin/roadprofile-estimator", "usr/bin/roadprofile-calibrate", "usr/bin/roadprofile",
-                "usr/share/roadprofile/config/paper_halfcar.yaml", "usr/include/roadprofile/road_profile_t.hpp",
+                "usr/share/roadprofile/config/paper_halfcar.yaml", "usr/share/roadprofile/config/compact_suv.yaml",
+                "usr/include/roadprofile/road_profile_t.hpp",
                 "usr/share/java/roadprofile_lcmtypes.jar", "usr/lib/systemd/system/roadprofile-estimator.service",
                 "usr/lib/systemd/system/roadprofile-recorder.service", "usr/lib/roadprofile/site/roadprofile/cli.py",
                 "usr/lib/roadprofile/site/lcm/__init__.py", "usr/share/doc/roadprofile/LCM-COPYING"]:

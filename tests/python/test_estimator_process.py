@@ -51,6 +51,24 @@ def test_bump_accuracy_meets_the_targets_and_halves_the_papers_error(bin_dir, si
     assert np.median(paper_after) > 0.5 and np.median(after) <= 0.5 * np.median(paper_after)
 
 
+def test_another_car_is_estimated_as_well_when_its_config_describes_it(bin_dir, root, sim_log, tmp_path):
+    """config/compact_suv.yaml: other masses, springs, geometry and laser mounts. The plant drives
+    that car; the estimator with its config meets the paper car's targets at 30 km/h, and with the
+    paper car's config (the wrong lasers' mounts) it does not."""
+    suv = root / "config" / "compact_suv.yaml"
+    right, wrong = [], []
+    for seed in (11, 12):
+        log = sim_log(f"suv_bump30_{seed}", "--config", str(suv), "--road", "bump", "--speed-kph", "30",
+                      "--seed", str(seed))
+        for cfg, into in ((suv, right), (root / "config" / "paper_halfcar.yaml", wrong)):
+            out = tmp_path / f"{cfg.stem}{seed}.lcmlog"
+            assert replay(bin_dir, log, out, "--config", str(cfg)).returncode == 0
+            s = score_log(str(out), bump=BUMP)["lasers"]
+            into.append((max(v.after_bump_rms_mm for v in s.values()), max(v.bump_height_error_mm for v in s.values())))
+    assert np.median([a for a, _ in right]) <= 0.8 and np.median([b for _, b in right]) <= 0.5, right
+    assert min(a for a, _ in wrong) > 2 * max(a for a, _ in right), (right, wrong)
+
+
 def test_a_drive_that_starts_braking_is_compensated_as_well_as_one_that_brakes_later(bin_dir, sim_log, tmp_path):
     """The braking starts with the drive (40 -> 10 km/h at 3 m/s^2 from 0.01 s, before the first
     GPS sample arrives): the braking model must see it from the first accelerometer sample, or the
