@@ -4,6 +4,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <cstdio>
+#include <deque>
 #include <stdexcept>
 
 #include "core/estimator.hpp"
@@ -12,17 +13,102 @@
 
 namespace roadprofile::calib {
 
-PassData extract_pass(const SystemConfig& config, const std::string& path, int laser1, int laser2) {
+namespace {
+
+// Mode kalman: the filter's own smoother (--offline) with laser 2 observed only, so that the
+// body's state does not depend on laser 2's unknown geometry. Each laser-2 sample gets the
+// smoothed state at its instant, laser 1 its smoothed road points.
+PassData extract_pass_kalman(const SystemConfig& config, const std::string& path, long size, int laser1, int laser2) {
+  lcm::LogFile log(path, "r");
+  if (!log.good()) throw std::runtime_error(path + ": not an LCM log");
+  SystemConfig two = config;
+  two.lasers = {config.lasers[static_cast<size_t>(laser1)], config.lasers[static_cast<size_t>(laser2)]};
+  Estimator est(two);
+  est.smooth_offline(20.0);
+  est.observe_only(1);
+  const std::string& ch1 = two.lasers[0].channel;
+  const std::string& ch2 = two.lasers[1].channel;
+  const LaserParams& l2 = two.lasers[1];
+  PassData out;
+  out.log_path = path;
+  std::deque<std::pair<int64_t, double>> ranges2;  // laser-2 readings waiting for their state
+  double speed_sum = 0.0;
+  ProfilePoint p;
+  auto drain = [&] {
+    while (est.next_point(&p)) {
+      if (p.laser_index == 0) {
+        if (p.valid) { out.laser1_x_m.push_back(p.distance_m); out.laser1_h_m.push_back(p.height_m); }
+        continue;
+      }
+      // Points of one laser come in its order: the reading is the oldest waiting one.
+      while (!ranges2.empty() && ranges2.front().first < p.utime) { ranges2.pop_front(); ++out.laser2_invalid; }
+      if (ranges2.empty() || ranges2.front().first != p.utime) { ++out.laser2_invalid; continue; }
+      const double d = ranges2.front().second;
+      ranges2.pop_front();
+      if (!p.valid || std::abs(p.speed_mps) < two.estimator.min_speed_mps) { ++out.laser2_invalid; continue; }
+      out.laser2.push_back({d, p.body_heave_m, p.body_pitch_rad, p.axle_distance_m, p.heave_rate_mps,
+                            p.pitch_rate_radps, p.speed_mps});
+      speed_sum += p.speed_mps;
+    }
+  };
+  long good_end = 0;
+  while (const lcm::LogEvent* ev = log.readNextEvent()) {
+    good_end = std::ftell(log.getFilePtr());
+    const std::string& ch = ev->channel;
+    if (ch == two.sensors.imu_channel) {
+      ImuSample s;
+      if (decode_imu(ev->data, ev->datalen, &s)) est.add_imu(s);
+    } else if (ch == two.sensors.corner_accel_channel) {
+      CornerAccelSample s;
+      if (decode_corner_accel(ev->data, ev->datalen, &s)) est.add_corner_accel(s);
+    } else if (ch == two.sensors.speed_channel) {
+      SpeedSample s;
+      if (decode_speed(ev->data, ev->datalen, &s)) est.add_speed(s);
+    } else if (ch == ch1) {
+      LaserSample s;
+      if (decode_laser(ev->data, ev->datalen, 0, &s)) est.add_laser(s, &p);
+    } else if (ch == ch2) {
+      LaserSample s;
+      if (decode_laser(ev->data, ev->datalen, 1, &s)) {
+        if (s.valid && s.distance_m >= l2.range_min_m && s.distance_m <= l2.range_max_m) {
+          ranges2.emplace_back(s.utime, s.distance_m);
+          est.add_laser(s, &p);
+        } else {
+          ++out.laser2_invalid;
+        }
+      }
+    }
+    drain();
+  }
+  est.finish();
+  drain();
+  out.laser2_invalid += ranges2.size();
+  if (good_end < size) out.damaged_at_byte = good_end;
+  out.mean_speed_mps = out.laser2.empty() ? 0.0 : speed_sum / static_cast<double>(out.laser2.size());
+  // The filter's x accelerometer offset over the whole pass: the zero-g bias plus g times the
+  // IMU's mounting pitch.
+  double bx = 0.0;
+  if (est.accel_x_offset_mps2(&bx)) out.accel_x_offset_mps2 = bx;
+  return out;
+}
+
+}  // namespace
+
+PassData extract_pass(const SystemConfig& config, const std::string& path, int laser1, int laser2, BodyEstimate body) {
   long size = 0;
   if (const std::string problem = log_file_problem(path, &size); !problem.empty()) throw std::runtime_error(problem);
+  if (body == BodyEstimate::kKalman) {
+    SystemConfig k = config;
+    k.estimator.mode = EstimatorMode::kKalman;
+    return extract_pass_kalman(k, path, size, laser1, laser2);
+  }
   lcm::LogFile log(path, "r");
   if (!log.good()) throw std::runtime_error(path + ": not an LCM log");
 
   SystemConfig one = config;  // the estimator sees laser 1 only
   one.lasers = {config.lasers[static_cast<size_t>(laser1)]};
-  // The calibration passes use the complementary mode's smoothed travel and low-frequency pitch,
-  // whatever mode the config runs the car with (they are built on its internals; moving them to
-  // mode kalman's offline smoother is open work, docs/kalman.md).
+  // The complementary mode's smoothed travel and low-frequency pitch, whatever mode the config
+  // runs the car with.
   one.estimator.mode = EstimatorMode::kComplementary;
   // Calibration is offline: the position along the path comes from the speed smoothed over the
   // whole log. A speed error e scales every distance by (1 + e/v), which shifts laser 2's

@@ -27,8 +27,15 @@ struct PassData {
   long damaged_at_byte = -1;                   // the log ended early here, if it did
 };
 
+// Where the body's motion at each laser-2 sample comes from.
+enum class BodyEstimate {
+  kComplementary,  // mode complementary with laser 1 alone, the speed smoothed over the log
+  kKalman,         // mode kalman's smoother (--offline), laser 2 observed only
+};
+
 // Reads one log. `laser1` and `laser2` index config.lasers. Throws std::runtime_error with a
 // one-line reason for a file that cannot be read.
-PassData extract_pass(const SystemConfig& config, const std::string& log_path, int laser1, int laser2);
+PassData extract_pass(const SystemConfig& config, const std::string& log_path, int laser1, int laser2,
+                      BodyEstimate body = BodyEstimate::kComplementary);
 
 }  // namespace roadprofile::calib

@@ -62,6 +62,13 @@ int main(int argc, char** argv) {
   app.add_option("--json", json_path, "the result as JSON (values, 1-sigma, correlation, residuals)")->type_name("FILE");
   app.add_option("--laser", laser_id, "the laser to calibrate (default: the config's second)")->type_name("ID");
   app.add_flag("--no-time-offset", no_time_offset, "never solve the time offset");
+  std::string body_estimate = "complementary";
+  app.add_option("--body-estimate", body_estimate,
+                 "where the body's motion at each laser-2 sample comes from: complementary (the\n"
+                 "default: mode complementary on laser 1 alone, the speed smoothed over the log) or\n"
+                 "kalman (mode kalman's smoother, laser 2 observed only; today less precise, see\n"
+                 "docs/kalman.md)")
+      ->check(CLI::IsMember({"complementary", "kalman"}))->type_name("FROM");
   app.add_flag("-q,--quiet", quiet, "no progress");
   if (int code = 0; !parse_command_line(app, argc, argv, "roadprofile-calibrate", &code)) return code;
   opt.solve_time_offset = !no_time_offset;
@@ -101,7 +108,8 @@ int main(int argc, char** argv) {
   for (size_t i = 0; i < logs.size(); ++i) {
     if (!quiet) std::fprintf(stderr, "[%zu/%zu] reading %s\n", i + 1, logs.size(), logs[i].c_str());
     try {
-      passes.push_back(extract_pass(config, logs[i], 0, laser2));
+      passes.push_back(extract_pass(config, logs[i], 0, laser2,
+                                    body_estimate == "kalman" ? BodyEstimate::kKalman : BodyEstimate::kComplementary));
     } catch (const std::exception& e) {
       return refuse(e.what());
     }

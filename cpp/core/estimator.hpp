@@ -80,6 +80,8 @@ class Estimator {
   // Mode kalman offline: the road points from the filter's RTS smoother, each smoothed with at
   // least lag_s of later data (KalmanEstimator::smooth_offline). Before the first input.
   void smooth_offline(double lag_s) { if (kalman_) kalman_->smooth_offline(lag_s); }
+  // Mode kalman: this laser's samples only get the body's state at their instant (calibration).
+  void observe_only(int laser) { if (kalman_) kalman_->observe_only(laser); }
 
   // Offline (two passes over a log): the first records what the speed filter sees into
   // `recorder`; the second reports positions (profile points, preview) from the smoothed

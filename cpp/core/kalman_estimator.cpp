@@ -43,7 +43,10 @@ KalmanEstimator::KalmanEstimator(const SystemConfig& c)
     const double ahead = m.ahead_of_front_axle_m + m.mount_height_m * std::tan(m.beam_angle_rad);
     remeasures_.push_back(ahead < front - 2.0 * c.estimator.preview_spacing_m ? 1 : 0);
   }
+  observe_only_.assign(mounts_.size(), 0);
 }
+
+void KalmanEstimator::observe_only(int laser) { observe_only_.at(static_cast<size_t>(laser)) = 1; }
 
 bool KalmanEstimator::monotonic(int64_t utime, int64_t* last, int* backwards_run) {
   // Not a stray sample when it goes on: this sensor's clock went back for good. Start over on
@@ -158,7 +161,7 @@ void KalmanEstimator::fuse_lasers_at(int64_t t) {
   // The lasers that see mapped road, in their order, at the step of their instant: the same
   // measurements at the same steps whatever order their messages came in.
   for (size_t i = 0; i < lasers_.size(); ++i) {
-    if (!remeasures_[i]) continue;
+    if (!remeasures_[i] || observe_only_[i]) continue;
     const RingBuffer<LaserSample>& q = lasers_[i];
     for (size_t k = q.size(); k-- > 0;) {
       const LaserSample& s = q[k];
@@ -385,6 +388,10 @@ void KalmanEstimator::point_from_state(const LaserMount& m, double range_m, cons
                                        x(F::kZ), x(F::kTheta));
   p->body_heave_m = x(F::kZ);
   p->body_pitch_rad = x(F::kTheta);
+  p->axle_distance_m = x(F::kS);
+  p->heave_rate_mps = x(F::kDz);
+  p->pitch_rate_radps = x(F::kDtheta);
+  p->speed_mps = x(F::kV);
   p->height_m = r.height_m;
   p->distance_m = x(F::kS) + r.footprint_ahead_of_axle_m;
   p->valid = valid_state(speed_var, x(F::kV)) && std::isfinite(p->height_m) && std::isfinite(p->distance_m);
@@ -407,14 +414,18 @@ void KalmanEstimator::emit(const LaserSample& s, bool inertial_missing) {
   const LaserParams& lp = config_.lasers[li];
   const LaserMount& m = mounts_[li];
   const bool in_range = s.valid && std::isfinite(s.distance_m) && s.distance_m >= lp.range_min_m && s.distance_m <= lp.range_max_m;
-  if (!in_range) { map_.break_line(s.laser_index); return; }
+  if (!in_range) { if (!observe_only_[li]) map_.break_line(s.laser_index); return; }
   p.raw_height_m = raw_height_m(m, s.distance_m);
   const int64_t t = s.utime + static_cast<int64_t>(std::llround(config_.sensors.laser_time_offset_s * 1e6));
   F::Vec x;
   double heave_var = 0.0, speed_var = 0.0;
-  if (inertial_missing || !state_at(t, &x, &heave_var, &speed_var)) { map_.break_line(s.laser_index); return; }
+  if (inertial_missing || !state_at(t, &x, &heave_var, &speed_var)) {
+    if (!observe_only_[li]) map_.break_line(s.laser_index);
+    return;
+  }
   point_from_state(m, s.distance_m, x, speed_var, &p);
   if (q) q->smoothable = true;
+  if (observe_only_[li]) return;  // its geometry is being calibrated: it makes no road
   if (p.valid) {
     if (!remeasures_[li]) learn_roughness(p.distance_m, p.height_m);
     map_.add(s.laser_index, p.distance_m, p.height_m);

@@ -50,6 +50,10 @@ class KalmanEstimator {
   // 2.4 MB per lag second. Call before the first input.
   void smooth_offline(double lag_s);
   void fill_preview(Preview* p) const;
+  // This laser's samples are not measurements: each gets its point (the body's state at its
+  // instant, offline the smoothed one) but fuses nothing and maps no road. For calibrating its
+  // geometry against the others' road. Call before the first input.
+  void observe_only(int laser);
 
   int32_t fault_flags(int64_t now_utime) const;
   int64_t newest_utime() const { return newest_utime_; }
@@ -118,6 +122,7 @@ class KalmanEstimator {
   HalfCarFilter filter_;
   std::vector<LaserMount> mounts_;
   std::vector<uint8_t> remeasures_;  // per laser: its footprint is behind another laser's
+  std::vector<uint8_t> observe_only_;  // per laser: observe_only()
   int64_t period_us_, window_us_, timeout_us_;
   RingBuffer<ImuSample> imu_;
   RingBuffer<CornerAccelSample> corners_;

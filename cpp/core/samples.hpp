@@ -42,6 +42,12 @@ struct ProfilePoint {
   double raw_height_m = 0.0;    // mount height minus the vertical component of the distance
   double body_heave_m = 0.0;
   double body_pitch_rad = 0.0;
+  // The body's motion at the laser's instant (mode kalman; calibration uses them): the front
+  // axle's position along the path, the heave and pitch rates, the speed.
+  double axle_distance_m = 0.0;
+  double heave_rate_mps = 0.0;
+  double pitch_rate_radps = 0.0;
+  double speed_mps = 0.0;
   bool valid = false;
 };
 

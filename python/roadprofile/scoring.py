@@ -40,14 +40,30 @@ def highpass_distance(x_m: np.ndarray, e: np.ndarray, wavelength_m: float = HIGH
     return grid, _highpass_grid(np.interp(grid, x, e), wavelength_m, spacing_m)
 
 
-def _highpass_grid(eg: np.ndarray, wavelength_m: float, spacing_m: float) -> np.ndarray:
-    """The high-pass of samples on a uniform grid of spacing_m."""
+def _highpass_grid(eg: np.ndarray, wavelength_m: float, spacing_m: float, chunk: int = 1 << 19) -> np.ndarray:
+    """The high-pass of samples on a uniform grid of spacing_m.
+
+    Zero-phase (forward and backward). A long grid (an hour of driving is 2.5 million samples) is
+    filtered in chunks of `chunk` samples, each with a margin of 10 wavelengths either side that is
+    filtered and dropped: the filter's response decays by e^-10 within about 4 wavelengths, so
+    the chunks join to within rounding, and the memory is that of one chunk."""
     sos = signal.butter(4, 1.0 / wavelength_m, "highpass", fs=1.0 / spacing_m, output="sos")
-    pad = min(eg.size - 1, int(3 * wavelength_m / spacing_m))
+    n = eg.size
+    margin = int(10 * wavelength_m / spacing_m)
     # Odd padding (point reflection about the end sample) continues the error's slope past the
     # ends, so that a slow drift (a wavelength far above the cut) scores as nothing; even padding
     # would fold it into a kink at each end and score the kink as short-wave error.
-    return signal.sosfiltfilt(sos, eg, padtype="odd", padlen=pad)
+    def whole(part):
+        return signal.sosfiltfilt(sos, part, padtype="odd", padlen=min(part.size - 1, int(3 * wavelength_m / spacing_m)))
+    if n <= chunk + 2 * margin:
+        return whole(eg)
+    out = np.empty(n)
+    for a in range(0, n, chunk):
+        b = min(n, a + chunk)
+        lo, hi = max(0, a - margin), min(n, b + margin)
+        # Only the record's own ends are padded as its ends; inside, the margin is real data.
+        out[a:b] = whole(eg[lo:hi])[a - lo:a - lo + (b - a)]
+    return out
 
 
 @dataclass

@@ -46,6 +46,18 @@ def test_ideal_sensors_recover_the_true_geometry(bin_dir, sim_log, perturbed, tm
     assert res["time_offset_solved"] and abs(res["solved"][3]) < 0.002
 
 
+def test_the_kalman_filters_smoother_as_the_body_estimate_recovers_the_true_geometry(bin_dir, sim_log, perturbed, tmp_path):
+    # --body-estimate kalman: laser 2 observed only, each of its samples with the smoothed state
+    # (heave, pitch, their rates, the axle's position) at its instant. With ideal sensors that
+    # state is the plant's, and the solve lands on the truth.
+    logs = [sim_log(f"cal_ideal{v}", "--road", "bump", "--speed-kph", v, "--ideal", "--seed", "3") for v in ("20", "40")]
+    r, res = calibrate(bin_dir, perturbed, logs, tmp_path, "--body-estimate", "kalman")
+    assert r.returncode == 0, r.stderr
+    err = np.abs(np.array(res["solved"][:3]) - TRUE)
+    assert np.degrees(err[0]) < 0.03 and err[1] < 0.001 and err[2] < 0.001, err
+    assert res["rms_after_mm"] < 0.1 < 5 < res["rms_before_mm"]
+
+
 def test_noisy_two_pass_calibration_and_its_uncertainty(bin_dir, sim_log, perturbed, tmp_path):
     errs, inside = [], []
     for seed in ("31", "32", "33"):

@@ -1,6 +1,7 @@
 """The scorer's high-pass against analytic signals: what it keeps and what it removes."""
 
 import numpy as np
+import pytest
 
 from roadprofile.scoring import HIGHPASS_WAVELENGTH_M, highpass_distance, position_drift_10m
 
@@ -45,3 +46,17 @@ def test_the_position_drift_is_the_worst_10_m_and_says_where_it_starts():
 def test_the_position_drift_of_a_drive_shorter_than_10_m_is_none():
     x = np.arange(0.0, 8.0, 0.01)
     assert position_drift_10m(x, 0.01 * x) == (0.0, None)
+
+
+@pytest.mark.parametrize("wavelength_m", [20.0, 91.44])
+def test_a_long_grid_high_passed_in_chunks_is_the_whole_grid_high_passed(wavelength_m):
+    # The chunks' margins (10 wavelengths) hold the filter's whole response: they join to rounding.
+    from roadprofile.scoring import _highpass_grid
+    rng = np.random.default_rng(1)
+    n = 300_000  # 6 km at 2 cm
+    x = np.cumsum(rng.normal(size=n)) * 1e-4 + 1e-3 * np.sin(np.arange(n) * 0.02 * 2 * np.pi / 7.0)
+    whole = _highpass_grid(x, wavelength_m, 0.02, chunk=1 << 30)
+    chunked = _highpass_grid(x, wavelength_m, 0.02, chunk=50_000)
+    assert np.abs(chunked - whole).max() < 1e-9 * np.abs(whole).max()
+    # and it is a high-pass: the 7 m sine passes, the random walk's long waves do not
+    assert np.std(whole) < 0.1 * np.std(x)

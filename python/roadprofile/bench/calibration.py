@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import subprocess
 import sys
 import tempfile
@@ -54,9 +55,12 @@ def simulate(tmp: Path, seed: int, speed: float) -> Path:
     return log
 
 
+BODY_ESTIMATE = "complementary"
+
+
 def calibrate(tmp: Path, config: Path, logs) -> dict | None:
     out = tmp / "cal.json"
-    r = subprocess.run([binary("roadprofile-calibrate"), "--quiet", "--config", str(config), "--output",
+    r = subprocess.run([binary("roadprofile-calibrate"), "--quiet", "--body-estimate", BODY_ESTIMATE, "--config", str(config), "--output",
                         str(tmp / "calibrated.yaml"), "--json", str(out), *map(str, logs)],
                        capture_output=True, text=True, env=lcm_env())
     if r.returncode != 0:
@@ -77,8 +81,14 @@ def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--runs", type=int, default=50)
     p.add_argument("--first-seed", type=int, default=100)
+    p.add_argument("--body-estimate", choices=("complementary", "kalman"), default="complementary",
+                   help="roadprofile-calibrate --body-estimate (default complementary); the estimator's "
+                        "profiles run in the same mode")
     a = p.parse_args(argv)
     truth_text = Path(default_config_path()).read_text()
+    truth_text = re.sub(r"(?m)^(\s*mode:\s*)\w+", rf"\g<1>{a.body_estimate}", truth_text, count=1)
+    global BODY_ESTIMATE
+    BODY_ESTIMATE = a.body_estimate
     true = np.array([np.radians(19.6), 0.61, 0.45])
     rng = np.random.default_rng(0)
     rows, single, prof = [], [], []
@@ -86,6 +96,8 @@ def main(argv=None) -> dict:
     solve_times = []
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)
+        true_cfg = tmp / "true.yaml"
+        true_cfg.write_text(truth_text)
         for run in range(a.runs):
             seed = a.first_seed + run
             logs = [simulate(tmp, seed, 20.0), simulate(tmp, seed, 40.0)]
@@ -103,7 +115,7 @@ def main(argv=None) -> dict:
             if one is not None:
                 single.append(np.array(one["solved"][:3]) - true)
             if run < 5:
-                prof.append((laser2_rms(tmp, Path(default_config_path()), logs[1]),
+                prof.append((laser2_rms(tmp, true_cfg, logs[1]),
                              laser2_rms(tmp, tmp / "calibrated.yaml", logs[1]), laser2_rms(tmp, cfg, logs[1])))
             print(f"  run {run + 1}/{a.runs} ({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
     ok = [x for x in rows if x is not None]
