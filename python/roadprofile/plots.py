@@ -109,7 +109,12 @@ def make_figures(log: LogArrays, out_dir: str, pdf: bool = False) -> list[Path]:
                 from roadprofile.scoring import match_truth
                 ok, ti = match_truth(p, tr)
                 from roadprofile.scoring import highpass_distance
-                g, hp = highpass_distance(tr["footprint_distance_m"][ti], p["height_m"][ok] - tr["road_height_m"][ti])
+                foot = tr["footprint_distance_m"][ti]
+                # A figure shows a few thousand points: a long drive's error is high-passed on a
+                # grid of at most 250,000 (2 cm up to 5 km of road).
+                span = float(foot.max() - foot.min()) if foot.size else 0.0
+                g, hp = highpass_distance(foot, p["height_m"][ok] - tr["road_height_m"][ti],
+                                          spacing_m=max(0.02, span / 250_000))
                 axes[1, 0].plot(*_line(g, 1e3 * hp), lw=0.8, label=f"{sid} error (20 m high-passed)")
         if have_truth:
             x, z = log.truth_road(first_laser_only=True)

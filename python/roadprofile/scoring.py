@@ -121,13 +121,19 @@ def match_truth(prof: dict, truth: dict):
 def _hp_rms(foot, e, wavelength_m, start, window=None):
     """RMS (mm) of the high-passed error over the body of the drive, and over a window (mm or
     None). Each high-pass is a few arrays the length of the drive at 2 cm: they go when this
-    returns, so that a long log is scored in the memory of one of them."""
+    returns, and the RMS is taken on slices of them, so that a long log is scored in the memory
+    of one of them."""
     grid, hp = highpass_distance(foot, e, wavelength_m)
-    body = (grid > start) & (grid < grid.max() - 1.0) if grid.size else np.zeros(0, bool)
-    w = None
-    if window is not None:
-        w = _rms(hp[(grid > window[0]) & (grid < window[1])]) * 1e3
-    return _rms(hp[body]) * 1e3, w
+    del foot, e
+
+    def rms_between(a, b):
+        i, j = np.searchsorted(grid, a, side="right"), np.searchsorted(grid, b, side="left")
+        part = hp[i:j]
+        return float(np.sqrt(np.dot(part, part) / part.size)) * 1e3 if part.size else float("nan")
+    if not grid.size:
+        return float("nan"), None
+    w = rms_between(*window) if window is not None else None
+    return rms_between(start, grid[-1] - 1.0), w
 
 
 def score_laser(prof: dict, truth: dict, sensor_id: str, bump: tuple[float, float] | None = None,
