@@ -19,6 +19,7 @@ add_library(rp_core STATIC
   core/filter/half_car_filter.cpp
   core/filter/rts_smoother.cpp
   core/kalman_estimator.cpp
+  core/roughness/iri.cpp
   core/estimator.cpp
 )
 target_include_directories(rp_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

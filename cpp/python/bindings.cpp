@@ -1,9 +1,11 @@
 // roadprofile._core: Python bindings of the C++ core (the same code the in-car process runs).
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 #include <yaml-cpp/yaml.h>
 
 #include "config/config_loader.hpp"
+#include "core/roughness/iri.hpp"
 
 namespace py = pybind11;
 using namespace roadprofile;
@@ -66,5 +68,22 @@ PYBIND11_MODULE(_core, m) {
   m.def("validate_config", [](const std::string& path) { load_config(path); },
         "Load a config strictly; raises ConfigError naming the key and the file.");
   m.def("config_to_yaml", [](const std::string& path) { return to_yaml(load_config(path)); });
+  m.def("iri_rectified_slopes",
+        [](py::array_t<double, py::array::c_style | py::array::forcecast> heights_m, double spacing_m) {
+          std::vector<double> r;
+          {
+            py::gil_scoped_release release;
+            try {
+              r = iri_rectified_slopes(heights_m.data(), static_cast<size_t>(heights_m.size()), spacing_m);
+            } catch (const std::invalid_argument& e) {
+              throw py::value_error(e.what());
+            }
+          }
+          return py::array_t<double>(static_cast<py::ssize_t>(r.size()), r.data());
+        },
+        py::arg("heights_m"), py::arg("spacing_m"),
+        "IRI (ASTM E1926, core/roughness/iri.hpp): |z_s' - z_u'| of the golden car at each step of a\n"
+        "profile at a uniform spacing (m/m); step i is the 250 mm base from sample i. The IRI of a\n"
+        "stretch is their mean (x 1000: m/km).");
   bind_estimator(m);
 }

@@ -9,17 +9,18 @@ def main(argv: list[str] | None = None) -> int:
     from roadprofile.cli_common import OneLineParser
     parser = OneLineParser(
         prog="roadprofile",
-        description="Road profile from laser height sensors: simulated plant, plots, spy.",
+        description="Road profile from laser height sensors: simulated plant, plots, spy, roughness.",
     )
     from roadprofile.cli_common import add_version
     add_version(parser, "roadprofile")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
-    from roadprofile import calib_plot, demo, plot_cli, sim_cli, spy
+    from roadprofile import calib_plot, demo, plot_cli, roughness, sim_cli, spy
     sim_cli.add_parser(sub)
     plot_cli.add_parser(sub)
     calib_plot.add_parser(sub)
     spy.add_parser(sub)
     demo.add_parser(sub)
+    roughness.add_parser(sub)
     args = parser.parse_args(argv)
     if not args.command:
         parser.print_help()

@@ -15,12 +15,12 @@ import pytest
 from conftest import ROOT
 from roadprofile.lcm_util import lcm_env
 
-PY = ["sim", "plot", "plot-calibration", "spy", "demo"]
+PY = ["sim", "plot", "plot-calibration", "spy", "demo", "roughness"]
 CPP = ["roadprofile-estimator", "roadprofile-calibrate"]
 # What each tool writes and reads, by the common flags it must have.
 WRITES = {"sim", "plot", "plot-calibration", "demo", "roadprofile-estimator", "roadprofile-calibrate"}
 CONFIG = {"sim", "spy", "roadprofile-estimator", "roadprofile-calibrate"}
-QUIET = {"sim", "roadprofile-estimator", "roadprofile-calibrate"}
+QUIET = {"sim", "roughness", "roadprofile-estimator", "roadprofile-calibrate"}
 
 
 def _cmd(bin_dir, tool):

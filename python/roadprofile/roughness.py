@@ -1,0 +1,194 @@
+"""`roadprofile roughness INPUT...`: the International Roughness Index per segment of road.
+
+INPUT is an estimator output log (each laser's ROAD_PROFILE is a track; a simulated log's true
+road is one more) or a CSV profile (a header line with distance_m and height_m; one track). Each
+track is put on a uniform grid (--spacing-m) and run through the IRI filter of the C++ core
+(ASTM E1926: Sayers' golden car at 80 km/h, the 250 mm moving average, the 11 m start; the same
+code as core/roughness/iri.hpp). Per segment: start and end, IRI in m/km, the fraction of the
+segment the track measured (the filter runs over a gap on the straight line across it; a
+segment less than 90 % measured gets no IRI), and the mean speed. Segments are [k L, (k + 1) L)
+of the distance along the path, the same for every track. Many inputs run in parallel.
+
+JSON (--json): {"inputs": [{"input": PATH, "tracks": {NAME: {"segments": [{"start_m", "end_m",
+"iri_m_per_km", "valid_fraction", "mean_speed_kph"}]}}}]}. CSV (--csv): one row per input, track
+and segment.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from roadprofile.cli_common import HelpFormatter, add_version
+
+MIN_VALID_FRACTION = 0.9
+
+
+def add_parser(sub):
+    p = sub.add_parser("roughness", help="IRI per segment of a profile (estimator log or CSV)",
+                       description=__doc__, formatter_class=HelpFormatter)
+    add_version(p, "roadprofile roughness")
+    p.add_argument("inputs", nargs="+", metavar="INPUT", help="estimator output log(s) or CSV profile(s)")
+    p.add_argument("--segment-m", type=float, default=100.0, help="segment length in metres (default 100)")
+    p.add_argument("--spacing-m", type=float, default=0.05,
+                   help="the grid the profile is resampled to, at most 0.25 (default 0.05)")
+    p.add_argument("--json", metavar="FILE", help="also write the result as JSON")
+    p.add_argument("--csv", metavar="FILE", help="also write the segments as CSV")
+    p.add_argument("-q", "--quiet", action="store_true", help="no table on stdout")
+    p.set_defaults(run=run)
+    return p
+
+
+def tracks_of(path: str) -> dict:
+    """name -> (distance_m, height_m, speed_mps or None) of the valid samples, in path order."""
+    from roadprofile.logio import LogError, check_log_file
+    with open(path, "rb") as f:
+        is_log = f.read(4) == b"\xed\xa1\xda\x01"
+    if not is_log:
+        try:
+            data = np.genfromtxt(path, delimiter=",", names=True, dtype=float, encoding="utf-8")
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"{path}: not a CSV profile ({exc})") from None
+        names = data.dtype.names or ()
+        if "distance_m" not in names or "height_m" not in names or data.size < 2:
+            raise ValueError(f"{path}: neither an LCM log nor a CSV profile with a header line "
+                             "naming distance_m and height_m")
+        x, h = np.atleast_1d(data["distance_m"]), np.atleast_1d(data["height_m"])
+        ok = np.isfinite(x) & np.isfinite(h)
+        return {"profile": (x[ok], h[ok], None)}
+    check_log_file(path)
+    from roadprofile.logstream import stream_log
+    try:
+        log = stream_log(path)
+    except LogError as exc:
+        raise ValueError(str(exc)) from None
+    out = {}
+    for sid in log.ids:
+        p = log.profile[sid]
+        v = np.asarray(p["valid"], bool)
+        x, h, t = np.asarray(p["distance_m"], float)[v], np.asarray(p["height_m"], float)[v], p["utime"][v]
+        speed = np.gradient(x, t * 1e-6) if x.size > 2 else None
+        out[sid] = (x, h, speed)
+    if log.truth:
+        sid = sorted(log.truth)[0]
+        tr = log.truth[sid]
+        o = np.argsort(tr["footprint_distance_m"], kind="stable")
+        out[f"true road ({sid})"] = (np.asarray(tr["footprint_distance_m"], float)[o],
+                                     np.asarray(tr["road_height_m"], float)[o], None)
+    if not out:
+        raise ValueError(f"{path}: no ROAD_PROFILE points (replay the sensors' log through "
+                         "roadprofile-estimator first)")
+    return out
+
+
+def segments_of(x, h, speed, segment_m: float, spacing_m: float) -> list[dict]:
+    """The IRI of each segment of one track (x increasing)."""
+    from roadprofile import _core
+    if x.size < 2:
+        return []
+    order = np.argsort(x, kind="stable")
+    x, h = x[order], h[order]
+    speed = speed[order] if speed is not None else None
+    grid = np.arange(x[0], x[-1], spacing_m)
+    if grid.size < 2:
+        return []
+    z = np.interp(grid, x, h)
+    # A grid point is measured when a valid sample lies within the IRI's 250 mm base of it.
+    j = np.clip(np.searchsorted(x, grid), 1, x.size - 1)
+    near = np.minimum(np.abs(x[j] - grid), np.abs(x[j - 1] - grid)) <= 0.25
+    slopes = _core.iri_rectified_slopes(z, spacing_m)  # step i starts at grid[i]
+    segs = []
+    # Segments on one origin for every track and input: [k L, (k + 1) L) of the path's distance.
+    start = np.floor(x[0] / segment_m) * segment_m
+    while start < x[-1]:
+        end = start + segment_m
+        a, b = np.searchsorted(grid, [start, end])
+        # Measured fraction of the whole segment: what lies before the track's start or beyond
+        # its end counts as not measured.
+        valid = float(np.sum(near[a:b]) * spacing_m / segment_m) if b > a else 0.0
+        s = slopes[a:min(b, slopes.size)]
+        iri = float(np.mean(s) * 1e3) if s.size and valid >= MIN_VALID_FRACTION else None
+        kph = None
+        if speed is not None:
+            k0, k1 = np.searchsorted(x, [start, end])
+            if k1 > k0:
+                kph = float(np.mean(speed[k0:k1]) * 3.6)
+        segs.append(dict(start_m=float(start), end_m=float(end), iri_m_per_km=iri, valid_fraction=valid,
+                         mean_speed_kph=kph))
+        start += segment_m
+    return segs
+
+
+def analyse(path: str, segment_m: float, spacing_m: float) -> dict:
+    tracks = tracks_of(path)
+    return {"input": path, "tracks": {name: {"segments": segments_of(x, h, v, segment_m, spacing_m)}
+                                      for name, (x, h, v) in tracks.items()}}
+
+
+def _analyse(args):
+    try:
+        return analyse(*args)
+    except (OSError, ValueError) as exc:
+        return {"input": args[0], "error": str(exc)}
+
+
+def table(results: list[dict]) -> str:
+    lines = []
+    for r in results:
+        lines.append(f"{r['input']}:")
+        names = list(r["tracks"])
+        lines.append("  " + f"{'segment [m]':>17}  " + "  ".join(f"{n[:22]:>22}" for n in names))
+        rows = max((len(t["segments"]) for t in r["tracks"].values()), default=0)
+        for i in range(rows):
+            first = next(t["segments"][i] for t in r["tracks"].values() if i < len(t["segments"]))
+            cells = []
+            for n in names:
+                s = r["tracks"][n]["segments"]
+                v = s[i]["iri_m_per_km"] if i < len(s) else None
+                cells.append(f"{'-' if v is None else f'{v:.3f} m/km':>22}")
+            lines.append(f"  {first['start_m']:8.1f}-{first['end_m']:8.1f}  " + "  ".join(cells))
+    return "\n".join(lines)
+
+
+def to_csv(results: list[dict]) -> str:
+    out = ["input,track,start_m,end_m,iri_m_per_km,valid_fraction,mean_speed_kph"]
+    for r in results:
+        for name, t in r["tracks"].items():
+            for s in t["segments"]:
+                iri = "" if s["iri_m_per_km"] is None else f"{s['iri_m_per_km']:.4f}"
+                kph = "" if s["mean_speed_kph"] is None else f"{s['mean_speed_kph']:.2f}"
+                out.append(f"{r['input']},{name},{s['start_m']:.3f},{s['end_m']:.3f},{iri},{s['valid_fraction']:.4f},{kph}")
+    return "\n".join(out) + "\n"
+
+
+def run(args) -> int:
+    from roadprofile.outputs import write_output
+    if not 0.0 < args.spacing_m <= 0.25:
+        print("roadprofile roughness: error: --spacing-m must be in (0, 0.25] (the IRI's moving average "
+              "is 0.25 m)", file=sys.stderr)
+        return 2
+    if not args.segment_m >= 11.0:
+        print("roadprofile roughness: error: --segment-m must be at least 11 (the IRI's start length)", file=sys.stderr)
+        return 2
+    jobs = [(p, args.segment_m, args.spacing_m) for p in args.inputs]
+    if len(jobs) == 1:
+        results = [_analyse(jobs[0])]
+    else:
+        with ProcessPoolExecutor(max_workers=min(len(jobs), os.cpu_count() or 1)) as pool:
+            results = list(pool.map(_analyse, jobs))
+    bad = [r for r in results if "error" in r]
+    for r in bad:
+        print(f"roadprofile roughness: error: {r['error']}", file=sys.stderr)
+    if bad:
+        return 2
+    if args.json:
+        write_output(args.json, json.dumps({"inputs": results}, indent=1) + "\n")
+    if args.csv:
+        write_output(args.csv, to_csv(results))
+    if not args.quiet:
+        print(table(results))
+    return 0

@@ -1,0 +1,66 @@
+"""`roadprofile roughness`: the IRI per segment from a CSV profile and from an estimator log, against
+the closed form of a sinusoid and against the IRI of the simulated road itself."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+
+from roadprofile.lcm_util import lcm_env
+
+
+def roughness(*args):
+    return subprocess.run([sys.executable, "-m", "roadprofile.cli", "roughness", *map(str, args)],
+                          capture_output=True, text=True)
+
+
+def closed_form_iri_m_per_km(amplitude_m, wavelength_m):
+    # The golden car's steady response to the 250 mm moving average's slope: (2/pi) |H(jw)| S.
+    k1, k2, c, mu, v = 653.0, 63.3, 6.0, 0.15, 80 / 3.6
+    a = np.array([[0, 1, 0, 0], [-k2, -c, k2, c], [0, 0, 0, 1], [k2 / mu, c / mu, -(k1 + k2) / mu, -c / mu]])
+    b = np.array([0, 0, 0, k1 / mu])
+    h = np.linalg.solve(1j * 2 * np.pi * v / wavelength_m * np.eye(4) - a, b)
+    u = np.pi * 0.25 / wavelength_m
+    return 2 / np.pi * abs(h[0] - h[2]) * amplitude_m * 2 * np.pi / wavelength_m * np.sin(u) / u * 1e3
+
+
+def test_a_sinusoidal_csv_profile_has_the_closed_form_iri_in_every_segment(tmp_path):
+    x = np.arange(0.0, 1000.0, 0.02)
+    csv = tmp_path / "sine.csv"
+    csv.write_text("distance_m,height_m\n" + "\n".join(f"{a:.3f},{0.002 * np.sin(2 * np.pi * a / 5.0):.7f}" for a in x))
+    r = roughness(csv, "--json", tmp_path / "r.json", "--csv", tmp_path / "r.csv")
+    assert r.returncode == 0, r.stderr
+    segs = json.loads((tmp_path / "r.json").read_text())["inputs"][0]["tracks"]["profile"]["segments"]
+    assert [(s["start_m"], s["end_m"]) for s in segs] == [(100.0 * k, 100.0 * (k + 1)) for k in range(10)]
+    expected = closed_form_iri_m_per_km(0.002, 5.0)
+    for s in segs[1:]:  # after the start's transient
+        assert abs(s["iri_m_per_km"] - expected) < 0.01 * expected, (s, expected)
+        assert s["valid_fraction"] > 0.99
+    assert len((tmp_path / "r.csv").read_text().splitlines()) == 11
+
+
+def test_the_estimators_profile_has_the_iri_of_the_road_it_drove(bin_dir, sim_log, tmp_path):
+    log = sim_log("iri_isoC", "--road", "iso-C", "--road-length-m", "650", "--speed-kph", "50", "--seed", "4")
+    out = tmp_path / "est.lcmlog"
+    assert subprocess.run([str(bin_dir / "roadprofile-estimator"), "--quiet", "--replay", str(log), "-o", str(out)],
+                          env=lcm_env()).returncode == 0
+    r = roughness(out, "--json", tmp_path / "r.json")
+    assert r.returncode == 0, r.stderr
+    tracks = json.loads((tmp_path / "r.json").read_text())["inputs"][0]["tracks"]
+    truth = tracks["true road (LASER_1)"]["segments"]
+    for sid in ("LASER_1", "LASER_2"):
+        for est, true in zip(tracks[sid]["segments"][1:], truth[1:]):
+            if est["iri_m_per_km"] is None or true["iri_m_per_km"] is None:
+                continue
+            assert abs(est["iri_m_per_km"] - true["iri_m_per_km"]) < 0.03 * true["iri_m_per_km"], (sid, est, true)
+            assert abs(est["mean_speed_kph"] - 50.0) < 1.0
+
+
+def test_inputs_it_cannot_read_are_one_line_each(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("a,b\n1,2\n")
+    r = roughness(bad, tmp_path / "missing.lcmlog")
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 2 and "distance_m" in lines[0] and "missing.lcmlog" in lines[1], r.stderr
