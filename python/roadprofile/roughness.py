@@ -9,8 +9,16 @@ segment the track measured (the filter runs over a gap on the straight line acro
 segment less than 90 % measured gets no IRI), and the mean speed. Segments are [k L, (k + 1) L)
 of the distance along the path, the same for every track. Many inputs run in parallel.
 
+For the whole of each track: the ISO 8608 fit of its displacement PSD (detrended, Hann-windowed
+Welch averages, in third-octave bands): Gd(n0) at n0 = 0.1 cycles/m with the waviness w = 2 and
+its class A-H, and the free-w fit. Only over the wavelengths the track is good for, which the
+output states: an estimator's laser track from 4 sample spacings (at least 0.35 m) to 20 m (its
+accuracy beyond is in docs/accuracy.md), a true road or a CSV profile from 4 grid spacings to a
+quarter of its length, within ISO 8608's 0.011-2.83 cycles/m.
+
 JSON (--json): {"inputs": [{"input": PATH, "tracks": {NAME: {"segments": [{"start_m", "end_m",
-"iri_m_per_km", "valid_fraction", "mean_speed_kph"}]}}}]}. CSV (--csv): one row per input, track
+"iri_m_per_km", "valid_fraction", "mean_speed_kph"}], "iso8608": {"gd_n0_m3", "waviness",
+"class", "free_gd_n0_m3", "free_waviness", "band_m"}}}}]}. CSV (--csv): one row per input, track
 and segment.
 """
 
@@ -26,6 +34,11 @@ import numpy as np
 from roadprofile.cli_common import HelpFormatter, add_version
 
 MIN_VALID_FRACTION = 0.9
+N0_CYCLES_PER_M = 0.1
+ISO_BAND_CYCLES_PER_M = (0.011, 2.83)
+# Class limits of Gd(n0) in m^3 (ISO 8608: each class spans a factor 4 around its mean).
+ISO_CLASS_UPPER_M3 = {"A": 32e-6, "B": 128e-6, "C": 512e-6, "D": 2048e-6, "E": 8192e-6, "F": 32768e-6,
+                      "G": 131072e-6, "H": float("inf")}
 
 
 def add_parser(sub):
@@ -41,6 +54,34 @@ def add_parser(sub):
     p.add_argument("-q", "--quiet", action="store_true", help="no table on stdout")
     p.set_defaults(run=run)
     return p
+
+
+def iso8608(z: np.ndarray, spacing_m: float, band_m: tuple[float, float]) -> dict | None:
+    """The ISO 8608 fit of a profile on a uniform grid, over wavelengths band_m (short, long)."""
+    from scipy import signal
+    lo = max(ISO_BAND_CYCLES_PER_M[0], 1.0 / band_m[1])
+    hi = min(ISO_BAND_CYCLES_PER_M[1], 1.0 / band_m[0])
+    if not hi > 2 * lo or z.size < 64:
+        return None
+    # Segments long enough to resolve the band's longest wave twice over.
+    nper = int(min(z.size, 2 ** np.ceil(np.log2(2.0 / (lo * spacing_m)))))
+    n, g = signal.welch(signal.detrend(z), fs=1.0 / spacing_m, window="hann", nperseg=nper, detrend="linear")
+    # Third-octave bands, so that the many short-wave bins do not outweigh the few long ones.
+    edges = lo * 2.0 ** (np.arange(0, np.log2(hi / lo) * 3 + 1) / 3.0)
+    bn, bg = [], []
+    for a, b in zip(edges[:-1], edges[1:]):
+        k = (n >= a) & (n < b)
+        if k.any():
+            bn.append(np.sqrt(a * b))
+            bg.append(np.mean(g[k]))
+    if len(bn) < 3:
+        return None
+    ln, lg = np.log(np.array(bn) / N0_CYCLES_PER_M), np.log(np.array(bg))
+    gd = float(np.exp(np.mean(lg + 2.0 * ln)))  # w = 2
+    slope, intercept = np.polyfit(ln, lg, 1)
+    cls = next(c for c, upper in ISO_CLASS_UPPER_M3.items() if gd < upper)
+    return dict(gd_n0_m3=gd, waviness=2.0, **{"class": cls}, free_gd_n0_m3=float(np.exp(intercept)),
+                free_waviness=float(-slope), band_m=[float(1.0 / hi), float(1.0 / lo)])
 
 
 def tracks_of(path: str) -> dict:
@@ -85,17 +126,17 @@ def tracks_of(path: str) -> dict:
     return out
 
 
-def segments_of(x, h, speed, segment_m: float, spacing_m: float) -> list[dict]:
-    """The IRI of each segment of one track (x increasing)."""
+def segments_of(x, h, speed, segment_m: float, spacing_m: float, estimated: bool = False):
+    """(the IRI of each segment of one track, its ISO 8608 fit or None)."""
     from roadprofile import _core
     if x.size < 2:
-        return []
+        return [], None
     order = np.argsort(x, kind="stable")
     x, h = x[order], h[order]
     speed = speed[order] if speed is not None else None
     grid = np.arange(x[0], x[-1], spacing_m)
     if grid.size < 2:
-        return []
+        return [], None
     z = np.interp(grid, x, h)
     # A grid point is measured when a valid sample lies within the IRI's 250 mm base of it.
     j = np.clip(np.searchsorted(x, grid), 1, x.size - 1)
@@ -120,13 +161,21 @@ def segments_of(x, h, speed, segment_m: float, spacing_m: float) -> list[dict]:
         segs.append(dict(start_m=float(start), end_m=float(end), iri_m_per_km=iri, valid_fraction=valid,
                          mean_speed_kph=kph))
         start += segment_m
-    return segs
+    length = float(x[-1] - x[0])
+    if estimated:
+        band = (max(0.35, 4.0 * float(np.median(np.diff(x)))), 20.0)
+    else:
+        band = (4.0 * spacing_m, min(1.0 / ISO_BAND_CYCLES_PER_M[0], length / 4.0))
+    return segs, iso8608(z, spacing_m, band)
 
 
 def analyse(path: str, segment_m: float, spacing_m: float) -> dict:
-    tracks = tracks_of(path)
-    return {"input": path, "tracks": {name: {"segments": segments_of(x, h, v, segment_m, spacing_m)}
-                                      for name, (x, h, v) in tracks.items()}}
+    tracks = {}
+    for name, (x, h, v) in tracks_of(path).items():
+        # The estimator's tracks carry their speed; the true road and a CSV do not.
+        segs, iso = segments_of(x, h, v, segment_m, spacing_m, estimated=v is not None)
+        tracks[name] = {"segments": segs, "iso8608": iso}
+    return {"input": path, "tracks": tracks}
 
 
 def _analyse(args):
@@ -151,6 +200,12 @@ def table(results: list[dict]) -> str:
                 v = s[i]["iri_m_per_km"] if i < len(s) else None
                 cells.append(f"{'-' if v is None else f'{v:.3f} m/km':>22}")
             lines.append(f"  {first['start_m']:8.1f}-{first['end_m']:8.1f}  " + "  ".join(cells))
+        for n in names:
+            iso = r["tracks"][n]["iso8608"]
+            if iso:
+                lines.append(f"  ISO 8608 {n}: class {iso['class']}, Gd(n0) {iso['gd_n0_m3'] * 1e6:.1f}e-6 m^3 (w = 2; "
+                             f"free fit w = {iso['free_waviness']:.2f}), wavelengths {iso['band_m'][0]:.2f}-"
+                             f"{iso['band_m'][1]:.1f} m")
     return "\n".join(lines)
 
 

@@ -64,3 +64,21 @@ def test_inputs_it_cannot_read_are_one_line_each(tmp_path):
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 2 and "distance_m" in lines[0] and "missing.lcmlog" in lines[1], r.stderr
+
+
+def test_an_iso_8608_road_is_classified_with_its_own_gd_and_waviness(tmp_path):
+    # The plant's ISO 8608 synthesis (random phases, Gd(n) = Gd(n0) (n / n0)^-2) of each class's
+    # geometric mean: the fit finds it over the band it states.
+    from roadprofile.sim.roads import ISO8608_GD_N0_M3, IsoRandomRoad
+    for road_class in ("B", "D"):
+        road = IsoRandomRoad(road_class, length_m=2000.0, seed=7, spacing_m=0.01)
+        x = np.arange(5.0, 1995.0, 0.05)
+        csv = tmp_path / f"{road_class}.csv"
+        csv.write_text("distance_m,height_m\n" + "\n".join(f"{a:.3f},{b:.7f}" for a, b in zip(x, road.height_m(x))))
+        r = roughness(csv, "--json", tmp_path / "r.json", "-q")
+        assert r.returncode == 0, r.stderr
+        iso = json.loads((tmp_path / "r.json").read_text())["inputs"][0]["tracks"]["profile"]["iso8608"]
+        assert iso["class"] == road_class
+        assert abs(np.log(iso["gd_n0_m3"] / ISO8608_GD_N0_M3[road_class])) < np.log(1.25), iso
+        assert abs(iso["free_waviness"] - 2.0) < 0.15, iso
+        assert iso["band_m"][0] >= 1 / 2.83 - 1e-9 and iso["band_m"][1] <= 1 / 0.011 + 1e-6
