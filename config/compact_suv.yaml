@@ -106,6 +106,9 @@ estimator:
   profile_channel: ROAD_PROFILE
   preview_channel: ROAD_PREVIEW
   status_channel: ESTIMATOR_STATUS
+  roughness_short_segment_m: 10.0         # ROAD_ROUGHNESS: the IRI of each laser per completed
+  roughness_long_segment_m: 100.0         # segment of these two lengths (at least 1 m)
+  roughness_channel: ROAD_ROUGHNESS
   lcm_url: "udpm://239.255.76.67:7667?ttl=0"  # ttl=0 keeps packets on this host
 
 # The simulated plant (roadprofile sim --config this file drives this car). Sources of each

@@ -20,6 +20,7 @@ add_library(rp_core STATIC
   core/filter/rts_smoother.cpp
   core/kalman_estimator.cpp
   core/roughness/iri.cpp
+  core/roughness/segment_iri.cpp
   core/estimator.cpp
 )
 target_include_directories(rp_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -192,6 +192,14 @@ void read_estimator(MapReader r, EstimatorParams* e) {
   r.read("profile_channel", &e->profile_channel);
   r.read("preview_channel", &e->preview_channel);
   r.read("status_channel", &e->status_channel);
+  r.read("roughness_short_segment_m", &e->roughness_short_segment_m);
+  r.read("roughness_long_segment_m", &e->roughness_long_segment_m);
+  r.read("roughness_channel", &e->roughness_channel);
+  for (const char* key : {"roughness_short_segment_m", "roughness_long_segment_m"}) {
+    const double v = std::string(key) == "roughness_short_segment_m" ? e->roughness_short_segment_m
+                                                                     : e->roughness_long_segment_m;
+    if (!(v >= 1.0)) r.fail(r.path(key), "must be at least 1 m (a segment of road), got " + std::to_string(v));
+  }
   r.read("lcm_url", &e->lcm_url);
   r.finish();
 }
@@ -311,6 +319,9 @@ std::string to_yaml(const SystemConfig& c, const std::string& extra_comment) {
     << "  profile_channel: " << e.profile_channel << "\n"
     << "  preview_channel: " << e.preview_channel << "\n"
     << "  status_channel: " << e.status_channel << "\n"
+    << "  roughness_short_segment_m: " << e.roughness_short_segment_m << "\n"
+    << "  roughness_long_segment_m: " << e.roughness_long_segment_m << "\n"
+    << "  roughness_channel: " << e.roughness_channel << "\n"
     << "  lcm_url: \"" << e.lcm_url << "\"\n";
   return o.str();
 }

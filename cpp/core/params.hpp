@@ -95,6 +95,10 @@ struct EstimatorParams {
   std::string profile_channel = "ROAD_PROFILE";
   std::string preview_channel = "ROAD_PREVIEW";
   std::string status_channel = "ESTIMATOR_STATUS";
+  // ROAD_ROUGHNESS: the IRI of each laser's profile per completed segment of these lengths.
+  double roughness_short_segment_m = 10.0;
+  double roughness_long_segment_m = 100.0;
+  std::string roughness_channel = "ROAD_ROUGHNESS";
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
 };
 

@@ -27,6 +27,8 @@ EstimatorNode::EstimatorNode(const SystemConfig& c, Publish publish)
   counts_at_last_status_.assign(counts_.size(), 0);
   count_at_clock_.assign(counts_.size(), 0);
   channel_arrival_.assign(counts_.size(), INT64_MIN);
+  for (size_t i = 0; i < c.lasers.size(); ++i)
+    roughness_.emplace_back(c.estimator.roughness_short_segment_m, c.estimator.roughness_long_segment_m);
   buf_.reserve(4096);
 }
 
@@ -99,6 +101,7 @@ void EstimatorNode::on_message(const std::string& channel, const void* data, int
         encode_profile(point_, est_.config().lasers[static_cast<size_t>(r.laser_index)].sensor_id, &buf_);
         publish_(est_.config().estimator.profile_channel, buf_);
         ++profiles_published_;
+        published(point_);
       }
       break;
     }
@@ -127,6 +130,18 @@ void EstimatorNode::publish_ready_points() {
     encode_profile(point_, est_.config().lasers[static_cast<size_t>(point_.laser_index)].sensor_id, &buf_);
     publish_(est_.config().estimator.profile_channel, buf_);
     ++profiles_published_;
+    published(point_);
+  }
+}
+
+void EstimatorNode::published(const ProfilePoint& p) {
+  const size_t li = static_cast<size_t>(p.laser_index);
+  if (li >= roughness_.size()) return;
+  RoughnessSegment done[4];
+  const int n = roughness_[li].add(p.distance_m, p.height_m, p.valid, done);
+  for (int i = 0; i < n; ++i) {
+    encode_roughness(done[i], p.utime, est_.config().lasers[li].sensor_id, &buf_);
+    publish_(est_.config().estimator.roughness_channel, buf_);
   }
 }
 

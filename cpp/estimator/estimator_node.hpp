@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/estimator.hpp"
+#include "core/roughness/segment_iri.hpp"
 #include "estimator/message_codec.hpp"
 
 namespace roadprofile {
@@ -44,6 +45,8 @@ class EstimatorNode {
   void count(const Route& r, InputResult result, int64_t utime);
   void publish_status(int64_t arrival_utime);
   void publish_ready_points();
+  // A point on ROAD_PROFILE: its laser's IRI segments, and ROAD_ROUGHNESS for those it completes.
+  void published(const ProfilePoint& p);
   void flush_quiet();
 
   Estimator est_;
@@ -60,6 +63,7 @@ class EstimatorNode {
   int64_t status_period_us_;
   int64_t gap_us_;  // a longer gap in a channel's samples is an outage or a clock jump, not drops
   int64_t profiles_published_ = 0, lasers_decoded_ = 0;
+  std::vector<SegmentIri> roughness_;  // per laser
   std::string health_ = "STARTING, no status yet";
   // Arrival time of the newest message, and whether one came since the last clock tick: a
   // stream quiet for the reorder window is flushed.

@@ -9,6 +9,7 @@
 #include "roadprofile/laser_height_t.hpp"
 #include "roadprofile/road_preview_t.hpp"
 #include "roadprofile/road_profile_t.hpp"
+#include "roadprofile/road_roughness_t.hpp"
 #include "roadprofile/vehicle_speed_t.hpp"
 
 namespace roadprofile {
@@ -88,6 +89,18 @@ void encode_profile(const ProfilePoint& p, const std::string& sensor_id, std::ve
   m.body_heave_m = p.body_heave_m;
   m.body_pitch_rad = p.body_pitch_rad;
   m.valid = p.valid;
+  encode_into(m, buf);
+}
+
+void encode_roughness(const RoughnessSegment& s, int64_t utime, const std::string& sensor_id, std::vector<uint8_t>* buf) {
+  road_roughness_t m;
+  m.utime = utime;
+  m.sensor_id = sensor_id;
+  m.start_m = s.start_m;
+  m.end_m = s.end_m;
+  m.iri_m_per_km = s.iri_m_per_km;
+  m.valid_fraction = s.valid_fraction;
+  m.valid = s.valid;
   encode_into(m, buf);
 }
 

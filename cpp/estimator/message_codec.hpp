@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/estimator.hpp"
+#include "core/roughness/segment_iri.hpp"
 #include "core/samples.hpp"
 
 namespace roadprofile {
@@ -19,6 +20,7 @@ bool decode_laser(const void* data, int size, int laser_index, LaserSample* out)
 // Encoders write into `buf` (resized as needed; reused between calls, so no allocation once warm).
 void encode_profile(const ProfilePoint& p, const std::string& sensor_id, std::vector<uint8_t>* buf);
 void encode_preview(const Preview& p, std::vector<uint8_t>* buf);
+void encode_roughness(const RoughnessSegment& s, int64_t utime, const std::string& sensor_id, std::vector<uint8_t>* buf);
 
 struct ChannelCounts {
   std::string channel;

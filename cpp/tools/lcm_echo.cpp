@@ -19,6 +19,7 @@
 #include "roadprofile/laser_height_t.hpp"
 #include "roadprofile/road_preview_t.hpp"
 #include "roadprofile/road_profile_t.hpp"
+#include "roadprofile/road_roughness_t.hpp"
 #include "roadprofile/sim_truth_t.hpp"
 #include "roadprofile/vehicle_speed_t.hpp"
 
@@ -51,7 +52,7 @@ std::optional<std::vector<uint8_t>> reencode(const void* data, int size) {
 std::optional<std::vector<uint8_t>> reencode_any(const void* data, int size) {
   using namespace roadprofile;
   return reencode<laser_height_t, imu_t, corner_accel_t, vehicle_speed_t, road_profile_t,
-                  road_preview_t, estimator_status_t, sim_truth_t>(data, size);
+                  road_preview_t, estimator_status_t, sim_truth_t, road_roughness_t>(data, size);
 }
 
 std::string out_channel(const std::string& in) {

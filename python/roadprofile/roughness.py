@@ -226,8 +226,8 @@ def run(args) -> int:
         print("roadprofile roughness: error: --spacing-m must be in (0, 0.25] (the IRI's moving average "
               "is 0.25 m)", file=sys.stderr)
         return 2
-    if not args.segment_m >= 11.0:
-        print("roadprofile roughness: error: --segment-m must be at least 11 (the IRI's start length)", file=sys.stderr)
+    if not args.segment_m >= 1.0:
+        print("roadprofile roughness: error: --segment-m must be at least 1", file=sys.stderr)
         return 2
     jobs = [(p, args.segment_m, args.spacing_m) for p in args.inputs]
     if len(jobs) == 1:

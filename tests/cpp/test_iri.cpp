@@ -86,3 +86,32 @@ TEST(Iri, ASpacingBeyondTheBaseIsRefused) {
   EXPECT_THROW(IriFilter(0.3), std::invalid_argument);
   EXPECT_THROW(IriFilter(0.0), std::invalid_argument);
 }
+
+#include "core/roughness/segment_iri.hpp"
+
+TEST(SegmentIri, SegmentsOfASineHaveItsIriAndAGapMakesOneInvalid) {
+  // Profile points 4.2 cm apart (200 Hz at 30 km/h) on a 5 m sine; a 15 m gap (invalid points) in
+  // the fourth 100 m segment: 85 % measured, under the 90 % a valid segment needs.
+  SegmentIri s(10.0, 100.0);
+  std::vector<RoughnessSegment> got;
+  RoughnessSegment out[4];
+  for (double x = 0.3; x < 620.0; x += 0.042) {
+    const bool valid = !(x > 350.0 && x < 365.0);
+    const int n = s.add(x, 0.002 * std::sin(2.0 * M_PI * x / 5.0), valid, out);
+    got.insert(got.end(), out, out + n);
+  }
+  const double expected = closed_form_iri(0.002, 5.0) * 1e3;
+  int long_segments = 0;
+  for (const RoughnessSegment& g : got) {
+    if (g.end_m - g.start_m != 100.0) continue;
+    ++long_segments;
+    if (g.start_m == 300.0) {
+      EXPECT_FALSE(g.valid);
+      EXPECT_NEAR(g.valid_fraction, 0.85, 0.003);
+    } else if (g.start_m > 0.0) {
+      EXPECT_TRUE(g.valid);
+      EXPECT_NEAR(g.iri_m_per_km, expected, 0.01 * expected) << g.start_m;
+    }
+  }
+  EXPECT_EQ(long_segments, 6);
+}

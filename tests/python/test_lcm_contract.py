@@ -19,7 +19,7 @@ GOLDEN_FINGERPRINTS = {
     "vehicle_speed_t": "c7f256e4a98e1502", "road_profile_t": "b4506ef924e3675a",
     "road_preview_t": "bce165c46976a7ad", "channel_status_t": "459d447962b6993b",
     "estimator_status_t": "378ce8d4aec7cfd5", "laser_truth_t": "7c46fadb8d3913a1",
-    "sim_truth_t": "4acd48d4d082f538",
+    "sim_truth_t": "4acd48d4d082f538", "road_roughness_t": "c717d475ad9809b0",
 }
 
 
@@ -47,6 +47,8 @@ def sample_messages(rng: random.Random):
     for sid in ("LASER_1", "LASER_2"):
         t = rp.laser_truth_t(); t.sensor_id = sid; t.footprint_distance_m = f(); t.road_height_m = f(); lt.append(t)
     x.num_lasers = 2; x.lasers = lt; m.append(x)
+    x = rp.road_roughness_t(); x.utime = 17; x.sensor_id = "LASER_1"; x.start_m = 100.0; x.end_m = 200.0
+    x.iri_m_per_km = f(); x.valid_fraction = rng.random(); x.valid = True; m.append(x)
     return m
 
 

@@ -82,3 +82,29 @@ def test_an_iso_8608_road_is_classified_with_its_own_gd_and_waviness(tmp_path):
         assert abs(np.log(iso["gd_n0_m3"] / ISO8608_GD_N0_M3[road_class])) < np.log(1.25), iso
         assert abs(iso["free_waviness"] - 2.0) < 0.15, iso
         assert iso["band_m"][0] >= 1 / 2.83 - 1e-9 and iso["band_m"][1] <= 1 / 0.011 + 1e-6
+
+
+def test_the_estimator_publishes_each_lasers_iri_per_completed_segment(bin_dir, sim_log, tmp_path):
+    # ROAD_ROUGHNESS (live and in replay, the same node): the segments of 10 m and 100 m of each
+    # laser, from the core's IRI filter; the 100 m ones agree with `roadprofile roughness` on the
+    # same output, which puts the whole track on its grid at once.
+    import lcm
+    from roadprofile import road_roughness_t
+    log = sim_log("iri_isoC", "--road", "iso-C", "--road-length-m", "650", "--speed-kph", "50", "--seed", "4")
+    out = tmp_path / "est.lcmlog"
+    assert subprocess.run([str(bin_dir / "roadprofile-estimator"), "--quiet", "--replay", str(log), "-o", str(out)],
+                          env=lcm_env()).returncode == 0
+    live = [road_roughness_t.decode(e.data) for e in lcm.EventLog(str(out), "r") if e.channel == "ROAD_ROUGHNESS"]
+    for sid in ("LASER_1", "LASER_2"):
+        short = [m for m in live if m.sensor_id == sid and m.end_m - m.start_m == 10.0]
+        assert [m.start_m for m in short] == [10.0 * k for k in range(len(short))] and len(short) >= 60
+        assert all(m.valid and 0 < m.iri_m_per_km < 30 for m in short[2:])
+    r = roughness(out, "--json", tmp_path / "r.json", "-q")
+    assert r.returncode == 0, r.stderr
+    tracks = json.loads((tmp_path / "r.json").read_text())["inputs"][0]["tracks"]
+    for sid in ("LASER_1", "LASER_2"):
+        offline = {s["start_m"]: s["iri_m_per_km"] for s in tracks[sid]["segments"]}
+        long = [m for m in live if m.sensor_id == sid and m.end_m - m.start_m == 100.0]
+        assert len(long) == 6
+        for m in long:
+            assert m.valid and abs(m.iri_m_per_km - offline[m.start_m]) < 0.01 * offline[m.start_m], (m.start_m, m.iri_m_per_km)
