@@ -15,6 +15,23 @@ namespace roadprofile::calib {
 
 namespace {
 
+// The inertial and speed channels of a log event into the estimator; false for another channel.
+bool feed_inertial(const SystemConfig& c, const lcm::LogEvent& ev, Estimator* est) {
+  if (ev.channel == c.sensors.imu_channel) {
+    ImuSample s;
+    if (decode_imu(ev.data, ev.datalen, &s)) est->add_imu(s);
+  } else if (ev.channel == c.sensors.corner_accel_channel) {
+    CornerAccelSample s;
+    if (decode_corner_accel(ev.data, ev.datalen, &s)) est->add_corner_accel(s);
+  } else if (ev.channel == c.sensors.speed_channel) {
+    SpeedSample s;
+    if (decode_speed(ev.data, ev.datalen, &s)) est->add_speed(s);
+  } else {
+    return false;
+  }
+  return true;
+}
+
 // Mode kalman: the filter's own smoother (--offline) with laser 2 observed only, so that the
 // body's state does not depend on laser 2's unknown geometry. Each laser-2 sample gets the
 // smoothed state at its instant, laser 1 its smoothed road points.
@@ -55,15 +72,7 @@ PassData extract_pass_kalman(const SystemConfig& config, const std::string& path
   while (const lcm::LogEvent* ev = log.readNextEvent()) {
     good_end = std::ftell(log.getFilePtr());
     const std::string& ch = ev->channel;
-    if (ch == two.sensors.imu_channel) {
-      ImuSample s;
-      if (decode_imu(ev->data, ev->datalen, &s)) est.add_imu(s);
-    } else if (ch == two.sensors.corner_accel_channel) {
-      CornerAccelSample s;
-      if (decode_corner_accel(ev->data, ev->datalen, &s)) est.add_corner_accel(s);
-    } else if (ch == two.sensors.speed_channel) {
-      SpeedSample s;
-      if (decode_speed(ev->data, ev->datalen, &s)) est.add_speed(s);
+    if (feed_inertial(two, *ev, &est)) {
     } else if (ch == ch1) {
       LaserSample s;
       if (decode_laser(ev->data, ev->datalen, 0, &s)) est.add_laser(s, &p);
@@ -149,15 +158,7 @@ PassData extract_pass(const SystemConfig& config, const std::string& path, int l
   while (const lcm::LogEvent* ev = log.readNextEvent()) {
     good_end = std::ftell(log.getFilePtr());
     const std::string& ch = ev->channel;
-    if (ch == config.sensors.imu_channel) {
-      ImuSample s;
-      if (decode_imu(ev->data, ev->datalen, &s)) est.add_imu(s);
-    } else if (ch == config.sensors.corner_accel_channel) {
-      CornerAccelSample s;
-      if (decode_corner_accel(ev->data, ev->datalen, &s)) est.add_corner_accel(s);
-    } else if (ch == config.sensors.speed_channel) {
-      SpeedSample s;
-      if (decode_speed(ev->data, ev->datalen, &s)) est.add_speed(s);
+    if (feed_inertial(config, *ev, &est)) {
     } else if (ch == ch1) {
       LaserSample s;
       ProfilePoint p;
