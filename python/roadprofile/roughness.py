@@ -90,10 +90,15 @@ def tracks_of(path: str) -> dict:
     with open(path, "rb") as f:
         is_log = f.read(4) == b"\xed\xa1\xda\x01"
     if not is_log:
+        import io
         try:
-            data = np.genfromtxt(path, delimiter=",", names=True, dtype=float, encoding="utf-8")
+            with open(path, encoding="utf-8", errors="replace") as f:
+                # Comment lines (# ..., as `roadprofile export` writes) before the header line.
+                text = "".join(line for line in f if not line.lstrip().startswith("#"))
+            data = np.genfromtxt(io.StringIO(text), delimiter=",", names=True, dtype=float)
         except (OSError, ValueError) as exc:
-            raise ValueError(f"{path}: not a CSV profile ({exc})") from None
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise ValueError(f"{path}: not a CSV profile ({first})") from None
         names = data.dtype.names or ()
         if "distance_m" not in names or "height_m" not in names or data.size < 2:
             raise ValueError(f"{path}: neither an LCM log nor a CSV profile with a header line "

@@ -15,10 +15,10 @@ import pytest
 from conftest import ROOT
 from roadprofile.lcm_util import lcm_env
 
-PY = ["sim", "plot", "plot-calibration", "spy", "demo", "roughness"]
+PY = ["sim", "plot", "plot-calibration", "spy", "demo", "roughness", "export"]
 CPP = ["roadprofile-estimator", "roadprofile-calibrate"]
 # What each tool writes and reads, by the common flags it must have.
-WRITES = {"sim", "plot", "plot-calibration", "demo", "roadprofile-estimator", "roadprofile-calibrate"}
+WRITES = {"sim", "plot", "plot-calibration", "demo", "export", "roadprofile-estimator", "roadprofile-calibrate"}
 CONFIG = {"sim", "spy", "roadprofile-estimator", "roadprofile-calibrate"}
 QUIET = {"sim", "roughness", "roadprofile-estimator", "roadprofile-calibrate"}
 

@@ -108,3 +108,48 @@ def test_the_estimator_publishes_each_lasers_iri_per_completed_segment(bin_dir, 
         assert len(long) == 6
         for m in long:
             assert m.valid and abs(m.iri_m_per_km - offline[m.start_m]) < 0.01 * offline[m.start_m], (m.start_m, m.iri_m_per_km)
+
+
+def test_export_fuses_the_lasers_on_a_grid_marks_gaps_and_keeps_the_roads_iri(bin_dir, sim_log, tmp_path):
+    import lcm
+    from roadprofile import road_profile_t
+    log = sim_log("iri_isoC", "--road", "iso-C", "--road-length-m", "650", "--speed-kph", "50", "--seed", "4")
+    est = tmp_path / "est.lcmlog"
+    assert subprocess.run([str(bin_dir / "roadprofile-estimator"), "--quiet", "--replay", str(log), "-o", str(est)],
+                          env=lcm_env()).returncode == 0
+    # Both lasers lose 200-205 m of road: a gap that must be marked, not filled.
+    cut = tmp_path / "cut.lcmlog"
+    w = lcm.EventLog(str(cut), "w", overwrite=True)
+    for e in lcm.EventLog(str(est), "r"):
+        data = e.data
+        if e.channel == "ROAD_PROFILE":
+            m = road_profile_t.decode(data)
+            if 200.0 <= m.distance_m <= 205.0:
+                m.valid = False
+                data = m.encode()
+        w.write_event(e.timestamp, e.channel, data)
+    w.close()
+    out = tmp_path / "profile.csv"
+    r = subprocess.run([sys.executable, "-m", "roadprofile.cli", "export", str(cut), "-o", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    lines = out.read_text().splitlines()
+    header = [ln for ln in lines if ln.startswith("#")]
+    assert any("km/h" in ln for ln in header) and any("roadprofile export" in ln for ln in header)
+    rows = [ln.split(",") for ln in lines if not ln.startswith("#")]
+    assert rows[0] == ["distance_m", "height_m", "lasers", "valid"]
+    x = np.array([float(a[0]) for a in rows[1:]])
+    assert np.allclose(np.diff(x), 0.05, atol=1e-6)
+    gap = [a for a in rows[1:] if 200.2 < float(a[0]) < 204.8]
+    assert gap and all(a[1] == "" and a[3] == "0" for a in gap)
+    both = [a for a in rows[1:] if 300.0 < float(a[0]) < 400.0]
+    assert np.mean([a[2] == "2" for a in both]) > 0.9  # the lasers overlap along the drive
+    # The exported profile has the road's IRI (the roughness tool reads it back).
+    r = roughness(out, "--json", tmp_path / "r.json", "-q")
+    assert r.returncode == 0, r.stderr
+    segs = json.loads((tmp_path / "r.json").read_text())["inputs"][0]["tracks"]["profile"]["segments"]
+    r2 = roughness(est, "--json", tmp_path / "t.json", "-q")
+    truth = json.loads((tmp_path / "t.json").read_text())["inputs"][0]["tracks"]["true road (LASER_1)"]["segments"]
+    for s, t in zip(segs[3:6], truth[3:6]):
+        assert abs(s["iri_m_per_km"] - t["iri_m_per_km"]) < 0.03 * t["iri_m_per_km"], (s, t)
+    assert segs[2]["valid_fraction"] < 0.96  # the 5 m gap is in 200-300 m
