@@ -414,15 +414,15 @@ void KalmanEstimator::emit(const LaserSample& s, bool inertial_missing) {
   const LaserParams& lp = config_.lasers[li];
   const LaserMount& m = mounts_[li];
   const bool in_range = s.valid && std::isfinite(s.distance_m) && s.distance_m >= lp.range_min_m && s.distance_m <= lp.range_max_m;
-  if (!in_range) { if (!observe_only_[li]) map_.break_line(s.laser_index); return; }
+  // A laser that lost track: its next point is not joined to the last (an observed-only laser
+  // maps nothing).
+  auto break_line = [&] { if (!observe_only_[li]) map_.break_line(s.laser_index); };
+  if (!in_range) { break_line(); return; }
   p.raw_height_m = raw_height_m(m, s.distance_m);
   const int64_t t = s.utime + static_cast<int64_t>(std::llround(config_.sensors.laser_time_offset_s * 1e6));
   F::Vec x;
   double heave_var = 0.0, speed_var = 0.0;
-  if (inertial_missing || !state_at(t, &x, &heave_var, &speed_var)) {
-    if (!observe_only_[li]) map_.break_line(s.laser_index);
-    return;
-  }
+  if (inertial_missing || !state_at(t, &x, &heave_var, &speed_var)) { break_line(); return; }
   point_from_state(m, s.distance_m, x, speed_var, &p);
   if (q) q->smoothable = true;
   if (observe_only_[li]) return;  // its geometry is being calibrated: it makes no road
@@ -431,7 +431,7 @@ void KalmanEstimator::emit(const LaserSample& s, bool inertial_missing) {
     map_.add(s.laser_index, p.distance_m, p.height_m);
     last_laser_ok_utime_ = s.utime;
   } else {
-    map_.break_line(s.laser_index);
+    break_line();
   }
 }
 

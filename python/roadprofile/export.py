@@ -34,26 +34,13 @@ def add_parser(sub):
 
 def fused_profile(log, spacing_m: float):
     """(grid_m, height_m with NaN in gaps, lasers per point, speed range km/h) of a LogArrays."""
-    tracks = []
-    lo, hi = np.inf, -np.inf
-    speeds = []
-    for sid in log.ids:
-        p = log.profile[sid]
-        v = np.asarray(p["valid"], bool)
-        x, h = np.asarray(p["distance_m"], float)[v], np.asarray(p["height_m"], float)[v]
-        if x.size < 2:
-            continue
-        o = np.argsort(x, kind="stable")
-        x, h = x[o], h[o]
-        t = np.asarray(p["utime"])[v][o]
-        dt = np.diff(t) * 1e-6
-        ok = dt > 0
-        if ok.any():
-            speeds.append(np.diff(x)[ok] / dt[ok])
-        tracks.append((x, h))
-        lo, hi = min(lo, x[0]), max(hi, x[-1])
+    from roadprofile.roughness import laser_tracks
+    lasers = [t for t in laser_tracks(log).values() if t[0].size >= 2]
+    tracks = [(x, h) for x, h, _ in lasers]
+    speeds = [v[np.isfinite(v)] for _, _, v in lasers]
     if not tracks:
         return np.zeros(0), np.zeros(0), np.zeros(0, int), None
+    lo, hi = min(x[0] for x, _ in tracks), max(x[-1] for x, _ in tracks)
     grid = np.arange(np.ceil(lo / spacing_m), np.floor(hi / spacing_m) + 1) * spacing_m
     total = np.zeros(grid.size)
     count = np.zeros(grid.size, int)
@@ -64,7 +51,7 @@ def fused_profile(log, spacing_m: float):
         count[near] += 1
     height = np.where(count > 0, total / np.maximum(count, 1), np.nan)
     kph = None
-    if speeds:
+    if any(v.size for v in speeds):
         s = np.concatenate(speeds) * 3.6
         kph = (float(np.percentile(s, 1)), float(np.percentile(s, 99)))
     return grid, height, count, kph

@@ -84,6 +84,23 @@ def iso8608(z: np.ndarray, spacing_m: float, band_m: tuple[float, float]) -> dic
                 free_waviness=float(-slope), band_m=[float(1.0 / hi), float(1.0 / lo)])
 
 
+def laser_tracks(log) -> dict:
+    """sensor_id -> (distance_m, height_m, speed_mps) of each laser's valid ROAD_PROFILE points of a
+    LogArrays, in distance order; the speed between consecutive points (NaN where time stands)."""
+    out = {}
+    for sid in log.ids:
+        p = log.profile[sid]
+        v = np.asarray(p["valid"], bool)
+        x, h, t = np.asarray(p["distance_m"], float)[v], np.asarray(p["height_m"], float)[v], p["utime"][v]
+        o = np.argsort(x, kind="stable")
+        x, h, t = x[o], h[o], t[o]
+        dt = np.diff(t) * 1e-6
+        step = np.full(dt.size, np.nan)
+        np.divide(np.diff(x), dt, out=step, where=dt > 0)
+        out[sid] = (x, h, np.append(step, step[-1:]) if step.size else np.full(x.size, np.nan))
+    return out
+
+
 def tracks_of(path: str) -> dict:
     """name -> (distance_m, height_m, speed_mps or None) of the valid samples, in path order."""
     from roadprofile.logio import LogError, check_log_file
@@ -112,13 +129,7 @@ def tracks_of(path: str) -> dict:
         log = stream_log(path)
     except LogError as exc:
         raise ValueError(str(exc)) from None
-    out = {}
-    for sid in log.ids:
-        p = log.profile[sid]
-        v = np.asarray(p["valid"], bool)
-        x, h, t = np.asarray(p["distance_m"], float)[v], np.asarray(p["height_m"], float)[v], p["utime"][v]
-        speed = np.gradient(x, t * 1e-6) if x.size > 2 else None
-        out[sid] = (x, h, speed)
+    out = laser_tracks(log)
     if log.truth:
         sid = sorted(log.truth)[0]
         tr = log.truth[sid]
@@ -161,8 +172,9 @@ def segments_of(x, h, speed, segment_m: float, spacing_m: float, estimated: bool
         kph = None
         if speed is not None:
             k0, k1 = np.searchsorted(x, [start, end])
-            if k1 > k0:
-                kph = float(np.mean(speed[k0:k1]) * 3.6)
+            part = speed[k0:k1]
+            if np.isfinite(part).any():
+                kph = float(np.nanmean(part) * 3.6)
         segs.append(dict(start_m=float(start), end_m=float(end), iri_m_per_km=iri, valid_fraction=valid,
                          mean_speed_kph=kph))
         start += segment_m

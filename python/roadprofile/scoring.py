@@ -124,7 +124,6 @@ def _hp_rms(foot, e, wavelength_m, start, window=None):
     returns, and the RMS is taken on slices of them, so that a long log is scored in the memory
     of one of them."""
     grid, hp = highpass_distance(foot, e, wavelength_m)
-    del foot, e
 
     def rms_between(a, b):
         i, j = np.searchsorted(grid, a, side="right"), np.searchsorted(grid, b, side="left")
