@@ -1,7 +1,9 @@
 """`roadprofile roughness INPUT...`: the International Roughness Index per segment of road.
 
-INPUT is an estimator output log (each laser's ROAD_PROFILE is a track; a simulated log's true
-road is one more) or a CSV profile (a header line with distance_m and height_m; one track). Each
+INPUT is an estimator output log (each laser's ROAD_PROFILE is a track, the lasers fused as
+`roadprofile export` fuses them another; a simulated log's true road is one more), a CSV profile
+(a header line with distance_m and height_m; rows with valid = 0 are gaps), or an ERD or OpenCRG
+file (one track; a CRG's along its reference line). Each
 track is put on a uniform grid (--spacing-m) and run through the IRI filter of the C++ core
 (ASTM E1926: Sayers' golden car at 80 km/h, the 250 mm moving average, the 11 m start; the same
 code as core/roughness/iri.hpp). Per segment: start and end, IRI in m/km, the fraction of the
@@ -101,28 +103,67 @@ def laser_tracks(log) -> dict:
     return out
 
 
-def tracks_of(path: str) -> dict:
-    """name -> (distance_m, height_m, speed_mps or None) of the valid samples, in path order."""
+def _csv_profile(path: str) -> tuple[np.ndarray, np.ndarray]:
+    """(distance_m, height_m) of a CSV profile. Rows with valid = 0 (as `roadprofile export`
+    writes a gap) are left out; any other height or distance that is not a number, or a distance
+    that does not increase, is an error naming its line."""
+    import io
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            lines = f.read().splitlines()
+    except OSError as exc:
+        raise ValueError(f"{path}: {exc.strerror or exc}") from None
+    # Comment lines (# ..., as `roadprofile export` writes) before the header line.
+    numbered = [(i + 1, ln) for i, ln in enumerate(lines) if ln.strip() and not ln.lstrip().startswith("#")]
+    try:
+        data = np.genfromtxt(io.StringIO("\n".join(ln for _, ln in numbered)), delimiter=",", names=True,
+                             dtype=float, invalid_raise=True)
+    except ValueError as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ValueError(f"{path}: not a CSV profile ({first})") from None
+    names = data.dtype.names or ()
+    if "distance_m" not in names or "height_m" not in names or data.size < 2:
+        raise ValueError(f"{path}: neither an LCM log, an ERD or CRG file nor a CSV profile with a header "
+                         "line naming distance_m and height_m")
+    x, h = np.atleast_1d(data["distance_m"]), np.atleast_1d(data["height_m"])
+    line = np.array([n for n, _ in numbered[1:]])
+    keep = np.ones(x.size, bool)
+    if "valid" in names:
+        keep = np.atleast_1d(data["valid"]) != 0
+    bad = keep & ~(np.isfinite(x) & np.isfinite(h))
+    if bad.any():
+        raise ValueError(f"{path}: line {line[bad][0]}: distance_m or height_m is not a number (mark a gap "
+                         "with a valid column of 0, as roadprofile export does)")
+    x, h, line = x[keep], h[keep], line[keep]
+    back = np.flatnonzero(np.diff(x) <= 0)
+    if back.size:
+        k = back[0] + 1
+        raise ValueError(f"{path}: line {line[k]}: distance_m {x[k]:g} does not increase (after {x[k - 1]:g}); "
+                         "sort the profile by distance")
+    return x, h
+
+
+def tracks_of(path: str, spacing_m: float = 0.05) -> dict:
+    """name -> (distance_m, height_m, speed_mps or None) of the valid samples, in path order: each
+    laser's and the lasers fused (an estimator log), the true road (a simulated log), or the one
+    track of a CSV, ERD or OpenCRG profile."""
+    from roadprofile.export import fused_profile, read_crg, read_erd
     from roadprofile.logio import LogError, check_log_file
-    with open(path, "rb") as f:
-        is_log = f.read(4) == b"\xed\xa1\xda\x01"
-    if not is_log:
-        import io
-        try:
-            with open(path, encoding="utf-8", errors="replace") as f:
-                # Comment lines (# ..., as `roadprofile export` writes) before the header line.
-                text = "".join(line for line in f if not line.lstrip().startswith("#"))
-            data = np.genfromtxt(io.StringIO(text), delimiter=",", names=True, dtype=float)
-        except (OSError, ValueError) as exc:
-            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise ValueError(f"{path}: not a CSV profile ({first})") from None
-        names = data.dtype.names or ()
-        if "distance_m" not in names or "height_m" not in names or data.size < 2:
-            raise ValueError(f"{path}: neither an LCM log nor a CSV profile with a header line "
-                             "naming distance_m and height_m")
-        x, h = np.atleast_1d(data["distance_m"]), np.atleast_1d(data["height_m"])
-        ok = np.isfinite(x) & np.isfinite(h)
+    try:
+        with open(path, "rb") as f:
+            head = f.read(16)
+    except OSError as exc:
+        raise ValueError(f"{path}: {exc.strerror or exc}") from None
+    if head.startswith(b"ERDFILEV2"):
+        x, h = read_erd(path)
+        ok = np.isfinite(h)
         return {"profile": (x[ok], h[ok], None)}
+    if head.lstrip().startswith(b"$"):
+        x, h = read_crg(path)
+        return {"profile": (x, h, None)}
+    if head[:4] != b"\xed\xa1\xda\x01":
+        x, h = _csv_profile(path)
+        return {"profile": (x, h, None)}
     check_log_file(path)
     from roadprofile.logstream import stream_log
     try:
@@ -130,6 +171,10 @@ def tracks_of(path: str) -> dict:
     except LogError as exc:
         raise ValueError(str(exc)) from None
     out = laser_tracks(log)
+    fused = fused_profile(log, spacing_m)
+    if len(out) > 1 and fused.grid.size >= 2:
+        k = fused.count > 0
+        out["fused"] = (fused.grid[k], fused.height[k], fused.speed_mps[k])
     if log.truth:
         sid = sorted(log.truth)[0]
         tr = log.truth[sid]
@@ -188,7 +233,12 @@ def segments_of(x, h, speed, segment_m: float, spacing_m: float, estimated: bool
 
 def analyse(path: str, segment_m: float, spacing_m: float) -> dict:
     tracks = {}
-    for name, (x, h, v) in tracks_of(path).items():
+    found = tracks_of(path, spacing_m)
+    longest = max((float(x[-1] - x[0]) if x.size else 0.0 for x, _, _ in found.values()), default=0.0)
+    if longest < segment_m:
+        raise ValueError(f"{path}: the profile is {longest:.1f} m long, shorter than one segment "
+                         f"(--segment-m {segment_m:g})")
+    for name, (x, h, v) in found.items():
         # The estimator's tracks carry their speed; the true road and a CSV do not.
         segs, iso = segments_of(x, h, v, segment_m, spacing_m, estimated=v is not None)
         tracks[name] = {"segments": segs, "iso8608": iso}

@@ -153,3 +153,67 @@ def test_export_fuses_the_lasers_on_a_grid_marks_gaps_and_keeps_the_roads_iri(bi
     for s, t in zip(segs[3:6], truth[3:6]):
         assert abs(s["iri_m_per_km"] - t["iri_m_per_km"]) < 0.03 * t["iri_m_per_km"], (s, t)
     assert segs[2]["valid_fraction"] < 0.96  # the 5 m gap is in 200-300 m
+    # ERD and CRG cannot mark a gap: refused, nothing written, unless it is bridged (and listed).
+    erd = tmp_path / "cut.erd"
+    r = subprocess.run([sys.executable, "-m", "roadprofile.cli", "export", str(cut), "-o", str(erd)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--fill-gaps-m" in r.stderr, r.stderr
+    assert not erd.exists()
+    r = subprocess.run([sys.executable, "-m", "roadprofile.cli", "export", str(cut), "-o", str(erd),
+                        "--fill-gaps-m", "6"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    history = [ln for ln in erd.read_text().splitlines() if ln.startswith("HISTORY")]
+    assert any("1 gaps bridged" in ln and "200." in ln for ln in history), history
+    from roadprofile.export import read_erd
+    xe, he = read_erd(str(erd))
+    inside = (xe > 200.2) & (xe < 204.8)
+    assert inside.sum() > 80 and np.allclose(np.diff(he[inside], 2), 0.0, atol=3e-8)  # a straight line (to ERD's 10 nm)
+
+
+def test_csv_erd_and_crg_exports_read_back_to_a_micrometre(bin_dir, sim_log, tmp_path):
+    # CSV and ERD through this package's readers, CRG through ASAM's OpenCRG C loader (pycrg)
+    # with the file's modifiers applied, each against the fused profile computed from the log.
+    import pycrg
+    from roadprofile.export import fused_profile, read_crg, read_erd
+    from roadprofile.logstream import stream_log
+    from roadprofile.roughness import _csv_profile
+    log = sim_log("iri_isoC", "--road", "iso-C", "--road-length-m", "650", "--speed-kph", "50", "--seed", "4")
+    est = tmp_path / "est.lcmlog"
+    assert subprocess.run([str(bin_dir / "roadprofile-estimator"), "--quiet", "--replay", str(log), "-o", str(est)],
+                          env=lcm_env()).returncode == 0
+    p = fused_profile(stream_log(str(est)), 0.05)
+    assert p.grid.size > 12000 and np.isfinite(p.height).all()
+    readers = {"csv": _csv_profile, "erd": read_erd, "crg": read_crg}
+    for fmt, read in readers.items():
+        out = tmp_path / f"profile.{fmt}"
+        r = subprocess.run([sys.executable, "-m", "roadprofile.cli", "export", str(est), "-o", str(out)],
+                           capture_output=True, text=True)
+        assert r.returncode == 0, (fmt, r.stderr)
+        x, h = read(str(out))
+        assert x.size == p.grid.size, fmt
+        assert np.max(np.abs(x - p.grid)) < 1e-6 and np.max(np.abs(h - p.height)) < 1e-6, fmt
+    header = pycrg.read_header(str(tmp_path / "profile.crg"))
+    text = (tmp_path / "profile.crg").read_text(errors="replace")
+    assert "$ROAD_CRG_MODS" in text and "refline_offset_z" in text and header is not None
+    # Its IRI is the log's fused track's.
+    r = roughness(est, tmp_path / "profile.crg", "--json", tmp_path / "r.json", "-q")
+    assert r.returncode == 0, r.stderr
+    inputs = json.loads((tmp_path / "r.json").read_text())["inputs"]
+    fused = [s["iri_m_per_km"] for s in inputs[0]["tracks"]["fused"]["segments"]]
+    crg = [s["iri_m_per_km"] for s in inputs[1]["tracks"]["profile"]["segments"]]
+    both = [(a, b) for a, b in zip(fused[1:], crg[1:]) if a is not None or b is not None]
+    assert len(both) >= 5 and all(a is not None and abs(a - b) < 1e-6 * a for a, b in both), (fused, crg)
+
+
+def test_a_csv_with_nan_unsorted_distance_or_shorter_than_a_segment_is_one_line(tmp_path):
+    x = np.arange(0.0, 300.0, 0.05)
+    h = 0.001 * np.sin(x)
+    cases = {"nan": (x, np.where(np.arange(x.size) == 1000, np.nan, h), "line 1002"),
+             "unsorted": (np.where(np.arange(x.size) == 2000, 50.0, x), h, "line 2002"),
+             "short": (x[:600], h[:600], "shorter than one segment")}
+    for name, (xs, hs, expected) in cases.items():
+        f = tmp_path / f"{name}.csv"
+        f.write_text("distance_m,height_m\n" + "\n".join(f"{a:.3f},{b:.7f}" for a, b in zip(xs, hs)) + "\n")
+        r = roughness(f, "--json", tmp_path / f"{name}.json")
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and expected in r.stderr, (name, r.stderr)
+        assert not (tmp_path / f"{name}.json").exists()
