@@ -14,7 +14,7 @@ def main(argv: list[str] | None = None) -> int:
     from roadprofile.cli_common import add_version
     add_version(parser, "roadprofile")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
-    from roadprofile import calib_plot, demo, export, plot_cli, roughness, sim_cli, spy
+    from roadprofile import calib_plot, demo, export, plot_cli, report, roughness, sim_cli, spy
     sim_cli.add_parser(sub)
     plot_cli.add_parser(sub)
     calib_plot.add_parser(sub)
@@ -22,6 +22,7 @@ def main(argv: list[str] | None = None) -> int:
     demo.add_parser(sub)
     roughness.add_parser(sub)
     export.add_parser(sub)
+    report.add_parser(sub)
     args = parser.parse_args(argv)
     if not args.command:
         parser.print_help()

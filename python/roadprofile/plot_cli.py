@@ -8,7 +8,7 @@ from roadprofile.cli_common import HelpFormatter, add_moved, add_version
 
 
 def add_parser(sub):
-    p = sub.add_parser("plot", help="plot a log (raw vs compensated, body motion, preview, status)",
+    p = sub.add_parser("plot", help="plot a log (raw vs compensated, body motion, preview, status, IRI, PSD)",
                        description="Writes PNG figures of a roadprofile log into a folder and, when the log has SIM_TRUTH,\n"
                                    "prints the accuracy summary. With --live, shows the bus live.",
                        formatter_class=HelpFormatter)
@@ -64,6 +64,19 @@ def run(args) -> int:
     from roadprofile.plots import make_figures
     out = args.output or str(args.log).rsplit(".", 1)[0] + "_plots"
     paths = make_figures(log, out, pdf=args.pdf)
+    if log.profile:
+        # The IRI per 100 m and the ISO 8608 PSD, as `roadprofile roughness` and `report` give them.
+        from pathlib import Path
+        from roadprofile.report import roughness_figures
+        from roadprofile.roughness import analyse_tracks, log_tracks
+        tracks = log_tracks(log)
+        length = max((float(x[-1] - x[0]) for x, _, _ in tracks.values() if x.size), default=0.0)
+        try:  # 100 m segments, 10 m on a shorter drive
+            result = analyse_tracks(args.log, tracks, 100.0 if length >= 100.0 else 10.0, 0.05)
+        except ValueError as exc:  # less than one segment of road: no roughness figures
+            print(f"roadprofile plot: note: no IRI or PSD figure: {exc}", file=sys.stderr)
+        else:
+            paths += roughness_figures(Path(args.log).name, result["tracks"], Path(out), pdf=args.pdf)
     for p in paths:
         print(p)
     if log.truth and log.profile:

@@ -20,7 +20,8 @@ quarter of its length, within ISO 8608's 0.011-2.83 cycles/m.
 
 JSON (--json): {"inputs": [{"input": PATH, "tracks": {NAME: {"segments": [{"start_m", "end_m",
 "iri_m_per_km", "valid_fraction", "mean_speed_kph"}], "iso8608": {"gd_n0_m3", "waviness",
-"class", "free_gd_n0_m3", "free_waviness", "band_m"}}}}]}. CSV (--csv): one row per input, track
+"class", "free_gd_n0_m3", "free_waviness", "band_m", "bands": {"n_cycles_per_m", "gd_m3"}}}}}]}: bands
+is the third-octave PSD the fit ran on. CSV (--csv): one row per input, track
 and segment.
 """
 
@@ -83,7 +84,8 @@ def iso8608(z: np.ndarray, spacing_m: float, band_m: tuple[float, float]) -> dic
     slope, intercept = np.polyfit(ln, lg, 1)
     cls = next(c for c, upper in ISO_CLASS_UPPER_M3.items() if gd < upper)
     return dict(gd_n0_m3=gd, waviness=2.0, **{"class": cls}, free_gd_n0_m3=float(np.exp(intercept)),
-                free_waviness=float(-slope), band_m=[float(1.0 / hi), float(1.0 / lo)])
+                free_waviness=float(-slope), band_m=[float(1.0 / hi), float(1.0 / lo)],
+                bands={"n_cycles_per_m": [float(a) for a in bn], "gd_m3": [float(a) for a in bg]})
 
 
 def laser_tracks(log) -> dict:
@@ -147,7 +149,7 @@ def tracks_of(path: str, spacing_m: float = 0.05) -> dict:
     """name -> (distance_m, height_m, speed_mps or None) of the valid samples, in path order: each
     laser's and the lasers fused (an estimator log), the true road (a simulated log), or the one
     track of a CSV, ERD or OpenCRG profile."""
-    from roadprofile.export import fused_profile, read_crg, read_erd
+    from roadprofile.export import read_crg, read_erd
     from roadprofile.logio import LogError, check_log_file
     try:
         with open(path, "rb") as f:
@@ -170,6 +172,16 @@ def tracks_of(path: str, spacing_m: float = 0.05) -> dict:
         log = stream_log(path)
     except LogError as exc:
         raise ValueError(str(exc)) from None
+    out = log_tracks(log, spacing_m)
+    if not out:
+        raise ValueError(f"{path}: no ROAD_PROFILE points (replay the sensors' log through "
+                         "roadprofile-estimator first)")
+    return out
+
+
+def log_tracks(log, spacing_m: float = 0.05) -> dict:
+    """The tracks of a LogArrays, as tracks_of gives them."""
+    from roadprofile.export import fused_profile
     out = laser_tracks(log)
     fused = fused_profile(log, spacing_m)
     if len(out) > 1 and fused.grid.size >= 2:
@@ -181,9 +193,6 @@ def tracks_of(path: str, spacing_m: float = 0.05) -> dict:
         o = np.argsort(tr["footprint_distance_m"], kind="stable")
         out[f"true road ({sid})"] = (np.asarray(tr["footprint_distance_m"], float)[o],
                                      np.asarray(tr["road_height_m"], float)[o], None)
-    if not out:
-        raise ValueError(f"{path}: no ROAD_PROFILE points (replay the sensors' log through "
-                         "roadprofile-estimator first)")
     return out
 
 
@@ -232,8 +241,12 @@ def segments_of(x, h, speed, segment_m: float, spacing_m: float, estimated: bool
 
 
 def analyse(path: str, segment_m: float, spacing_m: float) -> dict:
+    return analyse_tracks(path, tracks_of(path, spacing_m), segment_m, spacing_m)
+
+
+def analyse_tracks(path: str, found: dict, segment_m: float, spacing_m: float) -> dict:
+    """{"input", "tracks": {name: {"segments", "iso8608"}}} of tracks_of's tracks."""
     tracks = {}
-    found = tracks_of(path, spacing_m)
     longest = max((float(x[-1] - x[0]) if x.size else 0.0 for x, _, _ in found.values()), default=0.0)
     if longest < segment_m:
         raise ValueError(f"{path}: the profile is {longest:.1f} m long, shorter than one segment "

@@ -117,7 +117,7 @@ def test_plot_writes_figures_and_its_summary_matches_an_independent_computation(
                    check=True, env=lcm_env())
     r = subprocess.run([sys.executable, "-m", "roadprofile.cli", "plot", str(out), "-o", str(tmp_path / "fig"),
                         "--bump-at-m", "30"], capture_output=True, text=True, check=True)
-    for name in ("profile_vs_time", "profile_vs_distance", "body_motion", "preview", "status"):
+    for name in ("profile_vs_time", "profile_vs_distance", "body_motion", "preview", "status", "iri", "psd"):
         assert (tmp_path / "fig" / f"{name}.png").stat().st_size > 20000
     # Independent bump height from the raw messages: max over the bump minus the level before it.
     truth, prof = {}, []
