@@ -24,7 +24,7 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter):
     def _get_help_string(self, action):
         h = action.help or ""
         d = action.default
-        if ("default" in h or d is None or d is False or d is argparse.SUPPRESS or action.option_strings == []
+        if ("default" in h.lower() or d is None or d is False or d is argparse.SUPPRESS or action.option_strings == []
                 or isinstance(action, (argparse._HelpAction, argparse._VersionAction))):
             return h
         return f"{h} (default: %(default)s)" if h else "(default: %(default)s)"

@@ -93,3 +93,16 @@ def test_the_readmes_summary_is_made_from_the_accuracy_table():
     assert "**0.11**" in out and "old" not in out
     with pytest.raises(ValueError, match="scenario"):
         blocks_from_results(RESULTS.replace("| scenario | mode |", "| what | mode |"))
+
+
+def test_the_readmes_roughness_line_states_the_worst_cells_of_the_roughness_bench():
+    from roadprofile.bench.readme import roughness_blocks
+    cell = lambda road, kph, med, worst, paper, cls: dict(  # noqa: E731
+        road=road, speed_kph=kph, fused=dict(median=med, worst=worst), paper=dict(median=paper, worst=paper),
+        iso8608=dict(**{"class": cls}) if kph == 50 else None)
+    cells = [cell("B", 20, 0.004, 0.011, 0.49, "B"), cell("B", 50, 0.003, 0.008, 0.24, "B"),
+             cell("C", 50, 0.006, 0.031, 0.22, "D")]
+    blocks = roughness_blocks("## Roughness\n\n| table |\n", cells)
+    assert blocks["roughness"] == "| table |"
+    line = blocks["roughness_summary"]
+    assert "within 0.6 % (median) and 3.1 % (worst)" in line and "22-49 %" in line and "right on 1 of 2" in line, line

@@ -4,8 +4,10 @@ docs/accuracy.md.
 Each generated block is marked with HTML comments, <!-- bench:NAME --> ... <!-- /bench:NAME -->
 (invisible when rendered): `run` (commit and date), `accuracy` (the table and its legend),
 `speed` (the speed and resource bullets), `calibration` (the Monte Carlo table and lines),
-`positions` (the position references' table, when the results have it), and `summary` (the
-README's short table, made from the accuracy table). Only those blocks change; the prose around
+`positions` (the position references' table, when the results have it), `summary` (the
+README's short table, made from the accuracy table), and from bench/results/roughness.md and
+.json (python -m roadprofile.bench.roughness) `roughness` (its tables) and `roughness_summary`
+(the README's line). Only those blocks change; the prose around
 them is the documents' own.
 
     python -m roadprofile.bench.readme [--check]
@@ -20,10 +22,27 @@ from pathlib import Path
 
 from roadprofile.lcm_util import repo_root
 
-BLOCKS = ("run", "accuracy", "speed", "calibration", "positions", "summary")
+BLOCKS = ("run", "accuracy", "speed", "calibration", "positions", "summary", "roughness", "roughness_summary")
 # Which blocks each document carries.
-DOCUMENTS = {"README.md": ("run", "summary"),
-             "docs/accuracy.md": ("run", "accuracy", "speed", "calibration", "positions")}
+DOCUMENTS = {"README.md": ("run", "summary", "roughness_summary"),
+             "docs/accuracy.md": ("run", "accuracy", "speed", "calibration", "positions", "roughness")}
+
+
+def roughness_blocks(md: str, cells: list[dict]) -> dict:
+    """The roughness tables (roughness.md without its title) and the README's line about them."""
+    body = md.split("\n", 1)[1].strip() if md.startswith("## Roughness") else md.strip()
+    fused = [c["fused"] for c in cells if c["fused"]["median"] is not None]
+    paper = [c["paper"] for c in cells if c["paper"]["median"] is not None]
+    iso = [c for c in cells if c["speed_kph"] == 50 and c["iso8608"]]
+    right = sum(c["iso8608"]["class"] == c["road"] for c in iso)
+    roads = "/".join(sorted({c["road"] for c in cells}))
+    kph = "/".join(f"{v:g}" for v in sorted({c["speed_kph"] for c in cells}))
+    line = (f"IRI per 100 m within {100 * max(f['median'] for f in fused):.1f} % (median) and "
+            f"{100 * max(f['worst'] for f in fused):.1f} % (worst) of the true road's on ISO {roads} roads at "
+            f"{kph} km/h (the paper's method: {100 * min(p['median'] for p in paper):.0f}-"
+            f"{100 * max(p['median'] for p in paper):.0f} %); the ISO 8608 class right on {right} of {len(iso)} "
+            "roads at 50 km/h")
+    return {"roughness": body, "roughness_summary": line}
 
 
 def _median(cell: str) -> str:
@@ -115,6 +134,10 @@ def main(argv=None) -> int:
         print(f"{results_path}: not found; run ./tools/bench first", file=sys.stderr)
         return 2
     blocks = blocks_from_results(results_path.read_text())
+    rough = root / "bench" / "results" / "roughness.md"
+    if rough.is_file():
+        import json
+        blocks.update(roughness_blocks(rough.read_text(), json.loads(rough.with_suffix(".json").read_text())))
     stale = []
     for rel, names in DOCUMENTS.items():
         path = root / rel
