@@ -24,7 +24,7 @@ def add_parser(sub):
     p = sub.add_parser("spy", help="watch the bus: lcm-spy with our types, or a terminal table (--text)",
                        description=__doc__, formatter_class=HelpFormatter)
     p.add_argument("--text", action="store_true", help="terminal table instead of the lcm-spy window")
-    p.add_argument("--log", metavar="FILE", help="spy on a recorded log (played with lcm-logplayer)")
+    p.add_argument("--log", metavar="FILE", help="spy on a recorded log (played with lcm-logplayer); --text stops at its end")
     p.add_argument("--lcm-url", help="LCM URL (default: $LCM_DEFAULT_URL, else estimator.lcm_url of the config)")
     add_version(p, "roadprofile spy")
     add_config(p, "config with the expected channel rates")
@@ -132,7 +132,10 @@ class ChannelTable:
         return "\n".join(lines + [""] + [w[:WIDTH] for w in warnings])
 
 
-def run_text(url: str, expected: dict, duration_s: float | None) -> int:
+def run_text(url: str, expected: dict, duration_s: float | None, player=None) -> int:
+    """The table of the bus until duration_s, Ctrl-C, or (with player, the lcm-logplayer of
+    --log) the end of the log: once the player has exited, what it sent is drained and the table
+    printed."""
     import lcm
     try:
         lc = lcm.LCM(url)
@@ -147,6 +150,10 @@ def run_text(url: str, expected: dict, duration_s: float | None) -> int:
     interactive = sys.stdout.isatty() and duration_s is None
     try:
         while duration_s is None or time.monotonic() - t0 < duration_s:
+            if player is not None and player.poll() is not None:
+                while lc.handle_timeout(300) > 0:  # the messages still on their way
+                    pass
+                break
             lc.handle_timeout(100)
             now = time.monotonic()
             if interactive and now - last_draw > 0.5:
@@ -156,6 +163,9 @@ def run_text(url: str, expected: dict, duration_s: float | None) -> int:
     except KeyboardInterrupt:
         pass
     print(table.render(time.monotonic()))
+    if player is not None and player.poll() not in (None, 0):
+        print(f"roadprofile spy: error: lcm-logplayer failed (exit {player.returncode})", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -177,7 +187,7 @@ def run(args) -> int:
                                   start_new_session=True, env=lcm_env())
     try:
         if args.text:
-            return run_text(url, expected_rates(cfg), args.duration_s)
+            return run_text(url, expected_rates(cfg), args.duration_s, player)
         jar = types_jar()
         if not os.path.exists(jar):
             print(f"roadprofile spy: {jar} not found: build first (./tools/test)", file=sys.stderr)

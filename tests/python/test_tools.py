@@ -175,3 +175,19 @@ def test_the_live_estimator_logs_a_health_line(bus_url, bin_dir):
     assert moving, health
     assert re.match(r"roadprofile-estimator: (OK|STARTING|DEGRADED|STOPPED), faults: [a-z ,]+; inputs ", moving[-1])
     assert "LASER_1" in moving[-1] and "points" in moving[-1]
+
+
+def test_spy_text_on_a_log_stops_at_its_end_with_every_message_counted(sim_log):
+    # `spy --text --log FILE` plays the log onto a private bus and ends by itself once the log has
+    # played: usable in a script. Its table counts what the log holds.
+    import lcm
+    log = sim_log("bump30_11", "--road", "bump", "--speed-kph", "30", "--seed", "11")
+    in_log = sum(1 for e in lcm.EventLog(str(log), "r") if e.channel == "LASER_1")
+    t0 = time.monotonic()
+    r = subprocess.run([sys.executable, "-m", "roadprofile.cli", "spy", "--text", "--log", str(log), "--speed", "4"],
+                       capture_output=True, text=True, timeout=120, env=lcm_env())
+    assert r.returncode == 0, r.stderr
+    row = next(ln for ln in r.stdout.splitlines() if ln.startswith("LASER_1 "))
+    counted = int(row.split()[2])
+    assert counted >= 0.98 * in_log, (counted, in_log)
+    assert time.monotonic() - t0 < 60
