@@ -210,3 +210,45 @@ def test_lcm_default_url_is_honoured_as_lcm_tools_do(tmp_path):
     rows = {line.split()[0]: line for line in out.splitlines() if line.split()}
     assert "IMU" in rows and "LASER_1" in rows, out
     assert os.environ.get("LCM_DEFAULT_URL") is None  # the test did not move this process's bus
+
+
+def _on_a_full_filesystem(tmp_path, argv):
+    """Runs argv with its output folder on a tmpfs of 256 kB (a mount namespace of its own, so
+    the machine's mounts are untouched), after an old o.lcmlog was put there; returns (exit code,
+    stderr, the old file's bytes afterwards, the folder's listing)."""
+    import shlex
+    import shutil
+    unshare = shutil.which("unshare")
+    assert unshare, "unshare (util-linux) is missing"
+    full = tmp_path / "full"
+    full.mkdir(parents=True)
+    old = tmp_path / "old.bin"
+    old.write_bytes(OLD)
+    script = (f"mount -t tmpfs -o size=256k tmpfs {full} && cp {old} {full}/o.lcmlog && "
+              f"{{ {' '.join(shlex.quote(str(a)) for a in argv)} 2> {tmp_path}/err; echo $? > {tmp_path}/rc; }}; "
+              f"cat {full}/o.lcmlog > {tmp_path}/after; ls -A {full} > {tmp_path}/ls")
+    ns = [unshare, "--mount", "--propagation", "private"] if os.geteuid() == 0 else [unshare, "-rm"]
+    r = subprocess.run([*ns, "sh", "-c", script], capture_output=True, text=True, env=lcm_env())
+    assert (tmp_path / "rc").exists(), f"could not make a tmpfs in a mount namespace: {r.stderr}"
+    return (int((tmp_path / "rc").read_text()), (tmp_path / "err").read_text(), (tmp_path / "after").read_bytes(),
+            (tmp_path / "ls").read_text().split())
+
+
+def test_a_replay_and_an_export_onto_a_really_full_filesystem_keep_the_old_file(bin_dir, sim_log, tmp_path):
+    # ENOSPC from a real filesystem, not a file-size limit: one line naming the file and the
+    # reason, exit 1, the old file as it was, no temporary file left.
+    log = sim_log("bump30", "--road", "bump", "--speed-kph", "30")
+    rc, err, after, listing = _on_a_full_filesystem(
+        tmp_path / "a", [bin_dir / "roadprofile-estimator", "--quiet", "--replay", log, "--output", tmp_path / "a" / "full" / "o.lcmlog"])
+    lines = err.strip().splitlines()
+    assert rc == 1 and len(lines) == 1 and "cannot write" in lines[0] and "No space left" in lines[0], err
+    assert after == OLD and listing == ["o.lcmlog"]
+    est = tmp_path / "est.lcmlog"
+    assert subprocess.run([str(bin_dir / "roadprofile-estimator"), "--quiet", "--replay", str(log), "-o", str(est)],
+                          env=lcm_env()).returncode == 0
+    rc, err, after, listing = _on_a_full_filesystem(
+        tmp_path / "b", [sys.executable, "-m", "roadprofile.cli", "export", est, "--spacing-m", "0.001", "-o",
+                         tmp_path / "b" / "full" / "o.lcmlog"])
+    lines = err.strip().splitlines()
+    assert rc == 1 and len(lines) == 1 and "cannot write" in lines[0] and "No space left" in lines[0], err
+    assert after == OLD and listing == ["o.lcmlog"]
