@@ -108,6 +108,48 @@ def test_the_debian_package_holds_the_programs_configs_types_and_units(tmp_path)
     assert "ExecStart=/usr/bin/roadprofile-estimator " in (root / "usr/lib/systemd/system/roadprofile-estimator.service").read_text()
 
 
+@pytest.mark.skipif(not shutil.which("cpack") or not shutil.which("dpkg"), reason="needs cpack and dpkg")
+def test_the_debian_package_installs_and_removes_cleanly_with_dpkg(tmp_path):
+    # A real dpkg -i and -r, into a scratch root of its own (--root, with its own database), the
+    # maintainer scripts run as on a car (without chroot; they go by $DPKG_ROOT). The machine's
+    # own dpkg database and /usr are not touched; the package's dependencies are not installed
+    # there, so they are forced.
+    r = run(["cpack", "-G", "DEB", "-B", tmp_path / "deb"], cwd=BUILD)
+    assert r.returncode == 0, r.stdout + r.stderr
+    deb = next((tmp_path / "deb").glob("*.deb"))
+    root = tmp_path / "root"
+    for d in ("var/lib/dpkg/info", "var/lib/dpkg/updates", "var/lib/dpkg/triggers", "run/systemd/system"):
+        (root / d).mkdir(parents=True)
+    for f in ("status", "available"):
+        (root / "var/lib/dpkg" / f).write_text("")
+    dpkg = ["dpkg", f"--root={root}", "--force-depends", "--force-script-chrootless", "--force-not-root"]
+    # A systemctl that records what the scripts ask of it, first on PATH.
+    fake = tmp_path / "bin"
+    fake.mkdir()
+    (fake / "systemctl").write_text(f"#!/bin/sh\necho \"$@\" >> {tmp_path}/systemctl.log\n")
+    (fake / "systemctl").chmod(0o755)
+    env = dict(os.environ, PATH=f"{fake}:{os.environ['PATH']}")
+    r = subprocess.run([*dpkg, "-i", str(deb)], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stdout + r.stderr
+    listed = run(["dpkg-query", f"--admindir={root}/var/lib/dpkg", "-W", "-f=${Status}", "roadprofile"]).stdout
+    assert listed == "install ok installed", listed
+    assert (root / "usr/bin/roadprofile-estimator").is_file()
+    r = run([root / "usr/bin/roadprofile-estimator", "--version"], env=BARE_ENV)
+    assert r.returncode == 0 and roadprofile.__version__ in r.stdout, r.stdout + r.stderr
+    assert "daemon-reload" in (tmp_path / "systemctl.log").read_text()
+    r = subprocess.run([*dpkg, "-r", "roadprofile"], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stdout + r.stderr
+    calls = (tmp_path / "systemctl.log").read_text()
+    assert "stop roadprofile-estimator.service roadprofile-recorder.service" in calls
+    assert "disable roadprofile-estimator.service roadprofile-recorder.service" in calls
+    left = [p.relative_to(root) for p in (root / "usr").rglob("*") if p.is_file()]
+    assert left == [], left
+    r = subprocess.run([*dpkg, "--purge", "roadprofile"], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stdout + r.stderr
+    listed = run(["dpkg-query", f"--admindir={root}/var/lib/dpkg", "-W", "-f=${Status}", "roadprofile"])
+    assert "roadprofile" not in listed.stdout or "not-installed" in listed.stdout, listed.stdout
+
+
 class NotifySocket:
     """systemd's side of the notify protocol: a datagram socket that collects what the service sends."""
 
