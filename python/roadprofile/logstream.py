@@ -45,33 +45,53 @@ def _to_numpy(cols: dict, spec: dict) -> dict:
 
 
 class _CellSums:
-    """Sums and counts per integer cell, in arrays that grow as the road does: cell i is
-    sum[i - base], count[i - base]."""
+    """Sums and counts per integer cell, in fixed blocks allocated as the road reaches them (no
+    copy of the whole as it grows; an hour of road is millions of cells)."""
+
+    BLOCK = 1 << 18  # cells per block: 2.6 km of road at 1 cm
 
     def __init__(self):
-        self.base = None
-        self.sum = np.zeros(0)
-        self.count = np.zeros(0, np.int32)
+        # block index -> (sums, counts). Sums in 32 bits: errors of millimetres summed over at
+        # most thousands of previews keep 1e-10 m.
+        self.blocks: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     def add(self, cells: np.ndarray, values: np.ndarray):
         if cells.size == 0:
             return
-        lo, hi = int(cells.min()), int(cells.max())
-        if self.base is None:
-            self.base = lo
-        if lo < self.base:
-            pad = self.base - lo
-            self.sum = np.concatenate([np.zeros(pad), self.sum])
-            self.count = np.concatenate([np.zeros(pad, np.int32), self.count])
-            self.base = lo
-        need = hi - self.base + 1
-        if need > self.sum.size:
-            n = max(need, self.sum.size + self.sum.size // 4 + 1024)
-            self.sum = np.concatenate([self.sum, np.zeros(n - self.sum.size)])
-            self.count = np.concatenate([self.count, np.zeros(n - self.count.size, np.int32)])
-        i = cells - self.base
-        np.add.at(self.sum, i, values)
-        np.add.at(self.count, i, 1)
+        b = cells // self.BLOCK
+        for k in np.unique(b):
+            sel = b == k
+            if int(k) not in self.blocks:
+                self.blocks[int(k)] = (np.zeros(self.BLOCK, np.float32), np.zeros(self.BLOCK, np.int32))
+            sums, counts = self.blocks[int(k)]
+            i = cells[sel] - int(k) * self.BLOCK
+            np.add.at(sums, i, values[sel])
+            np.add.at(counts, i, 1)
+
+    def extent(self) -> tuple[int, int] | None:
+        """The first and the last cell with a value."""
+        if not self.blocks:
+            return None
+        lo, hi = min(self.blocks), max(self.blocks)
+        first = lo * self.BLOCK + int(np.flatnonzero(self.blocks[lo][1])[0])
+        last = hi * self.BLOCK + int(np.flatnonzero(self.blocks[hi][1])[-1])
+        return first, last
+
+    def strided(self, first: int, stop: int, step: int) -> tuple[np.ndarray, np.ndarray]:
+        """(sums, counts) of the cells first, first + step, ... below stop (zero where none)."""
+        n = max(0, -(-(stop - first) // step))
+        sums, counts = np.zeros(n, np.float64), np.zeros(n, np.int32)
+        for k, (bs, bc) in self.blocks.items():
+            a, b = k * self.BLOCK, (k + 1) * self.BLOCK
+            j0 = max(0, -(-(a - first) // step))  # the first grid cell in this block
+            j1 = min(n, -(-(b - first) // step))
+            if j1 <= j0:
+                continue
+            idx = first + np.arange(j0, j1) * step - a
+            sums[j0:j1] = bs[idx]
+            counts[j0:j1] = bc[idx]
+        return sums, counts
+
 
 @dataclass
 class LogArrays:

@@ -61,24 +61,29 @@ def run(args) -> int:
     if not log.profile and not log.counts.get("ROAD_PROFILE"):
         print(f"roadprofile plot: note: {args.log} has no ROAD_PROFILE: replay it through "
               "build/bin/roadprofile-estimator --replay first for the compensated profile", file=sys.stderr)
-    from roadprofile.plots import make_figures
+    from roadprofile.plots import make_figures, release_memory
     out = args.output or str(args.log).rsplit(".", 1)[0] + "_plots"
+    release_memory()  # what reading the log left behind
     paths = make_figures(log, out, pdf=args.pdf)
     if log.profile:
         # The IRI per 100 m and the ISO 8608 PSD, as `roadprofile roughness` and `report` give them.
         from pathlib import Path
+
+        import numpy as np
+
         from roadprofile.report import roughness_figures
-        from roadprofile.roughness import analyse_tracks, log_tracks
-        tracks = log_tracks(log)
-        length = max((float(x[-1] - x[0]) for x, _, _ in tracks.values() if x.size), default=0.0)
+        from roadprofile.roughness import analyse_tracks, iter_log_tracks
+        length = max((float(np.nanmax(p["distance_m"]) - np.nanmin(p["distance_m"]))
+                      for p in log.profile.values() if p["distance_m"].size), default=0.0)
         try:  # 100 m segments, 10 m on a shorter drive
-            result = analyse_tracks(args.log, tracks, 100.0 if length >= 100.0 else 10.0, 0.05)
+            result = analyse_tracks(args.log, iter_log_tracks(log), 100.0 if length >= 100.0 else 10.0, 0.05)
         except ValueError as exc:  # less than one segment of road: no roughness figures
             print(f"roadprofile plot: note: no IRI or PSD figure: {exc}", file=sys.stderr)
         else:
             paths += roughness_figures(Path(args.log).name, result["tracks"], Path(out), pdf=args.pdf)
     for p in paths:
         print(p)
+    release_memory()
     if log.truth and log.profile:
         from roadprofile.scoring import format_scores, score_arrays
         bump = None if args.bump_at_m is None else (args.bump_at_m, args.bump_at_m + args.bump_length_m)

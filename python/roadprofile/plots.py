@@ -14,8 +14,11 @@ from roadprofile.logstream import LogArrays
 from roadprofile.outputs import output_folder, save_figure
 
 
-def _masked(values, valid):
-    out = np.array(values, float)
+def _masked(values, valid, scale: float = 1.0):
+    """values * scale with NaN where not valid, in the values' own precision (heights are 32-bit:
+    an hour of them in 64 bits would be tens of MB per copy)."""
+    values = np.asarray(values)
+    out = np.multiply(values, scale, dtype=values.dtype if values.dtype == np.float32 else np.float64)
     out[~np.asarray(valid, bool)] = np.nan
     return out
 
@@ -23,7 +26,9 @@ def _masked(values, valid):
 def _line(x, y, n: int = 8000):
     """(x, y) thinned for a figure a few thousand pixels wide: per bin of consecutive samples its
     lowest and highest point, in order, so that a spike still shows. Gaps (NaN) stay gaps."""
-    x, y = np.asarray(x, float), np.asarray(y, float)
+    x, y = np.asarray(x, float), np.asarray(y)
+    if y.dtype not in (np.float32, np.float64):
+        y = y.astype(float)
     if x.size <= 2 * n:
         return x, y
     edges = np.linspace(0, x.size, n + 1).astype(int)
@@ -44,6 +49,19 @@ def _line(x, y, n: int = 8000):
     return np.array(xs), np.array(ys)
 
 
+def _error_line(p: dict, tr: dict):
+    """The thinned line of a laser's error against the truth, 20 m high-passed, in mm (its
+    temporaries, the length of the drive, go when it returns)."""
+    from roadprofile.scoring import highpass_distance, match_truth
+    ok, ti = match_truth(p, tr)
+    foot = tr["footprint_distance_m"][ti]
+    # A figure shows a few thousand points: a long drive's error is high-passed on a grid of at
+    # most 250,000 (2 cm up to 5 km of road).
+    span = float(foot.max() - foot.min()) if foot.size else 0.0
+    g, hp = highpass_distance(foot, p["height_m"][ok] - tr["road_height_m"][ti], spacing_m=max(0.02, span / 250_000))
+    return _line(g, 1e3 * hp)
+
+
 def _shade_invalid(ax, x, valid, label="invalid / no data"):
     """Shade the stretches of x where valid is False."""
     valid = np.asarray(valid, bool)
@@ -54,6 +72,26 @@ def _shade_invalid(ax, x, valid, label="invalid / no data"):
     for a, b in zip(edges[::2], edges[1::2]):
         ax.axvspan(x[a], x[min(b, x.size - 1)], color="0.85", zorder=0, label=label if first else None)
         first = False
+
+
+def release_memory() -> None:
+    """Frees what is no longer used, now: a figure's artists hold reference cycles, so without a
+    collection its arrays (tens of MB for an hour of log) would wait for the next one; and glibc
+    keeps freed heap pages, which the next figure's temporaries would then add to. Between the
+    stages of a long plot this keeps the peak at one stage's temporaries."""
+    import ctypes
+    import gc
+    gc.collect()
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):  # not glibc: its allocator returns memory its own way
+        pass
+
+
+def _close(fig) -> None:
+    import matplotlib.pyplot as plt
+    plt.close(fig)
+    release_memory()
 
 
 def _save(fig, out: Path, name: str, pdf: bool) -> list[Path]:
@@ -84,8 +122,8 @@ def make_figures(log: LogArrays, out_dir: str, pdf: bool = False) -> list[Path]:
         for ax, sid in zip(axes[:, 0], ids):
             p = log.profile[sid]
             t = (p["utime"] - t0) / 1e6
-            ax.plot(*_line(t, 1e3 * _masked(p["raw_height_m"], p["valid"])), color="tab:red", lw=1, label="raw (uncompensated)")
-            ax.plot(*_line(t, 1e3 * _masked(p["height_m"], p["valid"])), color="tab:blue", lw=1.2, label="compensated")
+            ax.plot(*_line(t, _masked(p["raw_height_m"], p["valid"], 1e3)), color="tab:red", lw=1, label="raw (uncompensated)")
+            ax.plot(*_line(t, _masked(p["height_m"], p["valid"], 1e3)), color="tab:blue", lw=1.2, label="compensated")
             if sid in log.truth:
                 tr = log.truth[sid]
                 ax.plot(*_line((tr["utime"] - t0) / 1e6, 1e3 * tr["road_height_m"]), "k--", lw=0.8, label="true road")
@@ -96,26 +134,16 @@ def make_figures(log: LogArrays, out_dir: str, pdf: bool = False) -> list[Path]:
         axes[-1, 0].set_xlabel("time [s]")
         axes[0, 0].set_title("Road height from the lasers: raw signal and compensated for body heave and pitch")
         written += _save(fig, out, "profile_vs_time", pdf)
-        plt.close(fig)
+        _close(fig)
 
         # 2. Over distance, with the error against truth.
         rows = 2 if have_truth else 1
         fig, axes = plt.subplots(rows, 1, figsize=(11, 3.8 * rows), sharex=True, squeeze=False)
         for sid in ids:
             p = log.profile[sid]
-            axes[0, 0].plot(*_line(p["distance_m"], 1e3 * _masked(p["height_m"], p["valid"])), lw=1, label=f"{sid} compensated")
+            axes[0, 0].plot(*_line(p["distance_m"], _masked(p["height_m"], p["valid"], 1e3)), lw=1, label=f"{sid} compensated")
             if sid in log.truth:
-                tr = log.truth[sid]
-                from roadprofile.scoring import match_truth
-                ok, ti = match_truth(p, tr)
-                from roadprofile.scoring import highpass_distance
-                foot = tr["footprint_distance_m"][ti]
-                # A figure shows a few thousand points: a long drive's error is high-passed on a
-                # grid of at most 250,000 (2 cm up to 5 km of road).
-                span = float(foot.max() - foot.min()) if foot.size else 0.0
-                g, hp = highpass_distance(foot, p["height_m"][ok] - tr["road_height_m"][ti],
-                                          spacing_m=max(0.02, span / 250_000))
-                axes[1, 0].plot(*_line(g, 1e3 * hp), lw=0.8, label=f"{sid} error (20 m high-passed)")
+                axes[1, 0].plot(*_error_line(p, log.truth[sid]), lw=0.8, label=f"{sid} error (20 m high-passed)")
         if have_truth:
             x, z = log.truth_road(first_laser_only=True)
             axes[0, 0].plot(*_line(x, 1e3 * z), "k--", lw=0.8, label="true road")
@@ -128,14 +156,14 @@ def make_figures(log: LogArrays, out_dir: str, pdf: bool = False) -> list[Path]:
         axes[-1, 0].set_xlabel("distance along the path [m]")
         axes[0, 0].set_title("Road profile over distance")
         written += _save(fig, out, "profile_vs_distance", pdf)
-        plt.close(fig)
+        _close(fig)
 
         # 3. Body heave and pitch estimates (the paper's Fig. 7).
         p = log.profile[ids[0]]
         t = (p["utime"] - t0) / 1e6
         fig, axes = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
-        axes[0].plot(*_line(t, 1e3 * _masked(p["heave_m"], p["valid"])), label="estimated")
-        axes[1].plot(*_line(t, 1e3 * _masked(p["pitch_rad"], p["valid"])), label="estimated")
+        axes[0].plot(*_line(t, _masked(p["heave_m"], p["valid"], 1e3)), label="estimated")
+        axes[1].plot(*_line(t, _masked(p["pitch_rad"], p["valid"], 1e3)), label="estimated")
         if ids[0] in log.truth:
             tr = log.truth[ids[0]]
             tt = (tr["utime"] - t0) / 1e6
@@ -149,7 +177,7 @@ def make_figures(log: LogArrays, out_dir: str, pdf: bool = False) -> list[Path]:
             ax.legend(fontsize=8)
         axes[0].set_title("Body motion estimates")
         written += _save(fig, out, "body_motion", pdf)
-        plt.close(fig)
+        _close(fig)
 
     # 4. Preview snapshots: around the moment the most prominent feature is in view, over the
     # distance ahead of the front axle (what the suspension controller sees).
@@ -173,7 +201,7 @@ def make_figures(log: LogArrays, out_dir: str, pdf: bool = False) -> list[Path]:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         written += _save(fig, out, "preview", pdf)
-        plt.close(fig)
+        _close(fig)
 
     # 5. Estimator status.
     status = log.status
@@ -193,5 +221,5 @@ def make_figures(log: LogArrays, out_dir: str, pdf: bool = False) -> list[Path]:
         axes[1].grid(alpha=0.3)
         axes[0].set_title("Estimator status (ESTIMATOR_STATUS)")
         written += _save(fig, out, "status", pdf)
-        plt.close(fig)
+        _close(fig)
     return written

@@ -129,13 +129,12 @@ def psd_figure(name: str, tracks: dict):
 
 def roughness_figures(name: str, tracks: dict, out: Path, pdf: bool = False) -> list[Path]:
     """The IRI and PSD figures of roughness.analyse_tracks's tracks into the folder out."""
-    from roadprofile.plots import _save
-    plt = _pyplot()
+    from roadprofile.plots import _close, _save
     written = []
     for fig_name, make in (("iri", iri_figure), ("psd", psd_figure)):
         fig = make(name, tracks)
         written += _save(fig, out, fig_name, pdf)
-        plt.close(fig)
+        _close(fig)
     return written
 
 
@@ -195,7 +194,7 @@ def run(args) -> int:
             return fail(str(exc))
         loaded.append((path, fused_profile(log, args.spacing_m), result))
     out = output_folder(args.output or str(args.logs[0]).rsplit(".", 1)[0] + "_report")
-    plt = _pyplot()
+    from roadprofile.plots import _close
     import roadprofile
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     parts = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
@@ -216,11 +215,11 @@ def run(args) -> int:
         ok = prof.count > 0
         fig = profile_figure(name, prof.grid, np.where(ok, prof.height, np.nan))
         figs.append(save_figure(fig, out / f"{stem}_profile.png", dpi=110))
-        plt.close(fig)
+        _close(fig)
         for fig_name, make in (("iri", iri_figure), ("psd", psd_figure)):
             fig = make(name, result["tracks"])
             figs.append(save_figure(fig, out / f"{stem}_{fig_name}.png", dpi=110))
-            plt.close(fig)
+            _close(fig)
         written += figs
         rows = [("log", html.escape(str(path))),
                 ("road", f"{prof.grid[0]:.1f}-{prof.grid[-1]:.1f} m, {100 * ok.mean():.1f} % measured")]

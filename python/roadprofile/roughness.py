@@ -181,19 +181,32 @@ def tracks_of(path: str, spacing_m: float = 0.05) -> dict:
 
 def log_tracks(log, spacing_m: float = 0.05) -> dict:
     """The tracks of a LogArrays, as tracks_of gives them."""
+    return dict(iter_log_tracks(log, spacing_m))
+
+
+def iter_log_tracks(log, spacing_m: float = 0.05):
+    """(name, track) of a LogArrays one at a time, each made when it is asked for: an hour of log
+    is then analysed in the memory of one track."""
     from roadprofile.export import fused_profile
-    out = laser_tracks(log)
-    fused = fused_profile(log, spacing_m)
-    if len(out) > 1 and fused.grid.size >= 2:
-        k = fused.count > 0
-        out["fused"] = (fused.grid[k], fused.height[k], fused.speed_mps[k])
+    lasers = laser_tracks(log)
+    n_lasers = len(lasers)
+    for sid in list(lasers):
+        yield sid, lasers.pop(sid)
+    del lasers
+    if n_lasers > 1:
+        fused = fused_profile(log, spacing_m)
+        if fused.grid.size >= 2:
+            k = fused.count > 0
+            track = (fused.grid[k], fused.height[k], fused.speed_mps[k])
+            del fused, k
+            yield "fused", track
+            del track
     if log.truth:
         sid = sorted(log.truth)[0]
         tr = log.truth[sid]
         o = np.argsort(tr["footprint_distance_m"], kind="stable")
-        out[f"true road ({sid})"] = (np.asarray(tr["footprint_distance_m"], float)[o],
+        yield f"true road ({sid})", (np.asarray(tr["footprint_distance_m"], float)[o],
                                      np.asarray(tr["road_height_m"], float)[o], None)
-    return out
 
 
 def segments_of(x, h, speed, segment_m: float, spacing_m: float, estimated: bool = False):
@@ -244,17 +257,20 @@ def analyse(path: str, segment_m: float, spacing_m: float) -> dict:
     return analyse_tracks(path, tracks_of(path, spacing_m), segment_m, spacing_m)
 
 
-def analyse_tracks(path: str, found: dict, segment_m: float, spacing_m: float) -> dict:
-    """{"input", "tracks": {name: {"segments", "iso8608"}}} of tracks_of's tracks."""
+def analyse_tracks(path: str, found, segment_m: float, spacing_m: float) -> dict:
+    """{"input", "tracks": {name: {"segments", "iso8608"}}} of tracks_of's tracks (a dict, or
+    (name, track) pairs, each of which may go once analysed)."""
     tracks = {}
-    longest = max((float(x[-1] - x[0]) if x.size else 0.0 for x, _, _ in found.values()), default=0.0)
-    if longest < segment_m:
-        raise ValueError(f"{path}: the profile is {longest:.1f} m long, shorter than one segment "
-                         f"(--segment-m {segment_m:g})")
-    for name, (x, h, v) in found.items():
+    longest = 0.0
+    for name, (x, h, v) in (found.items() if isinstance(found, dict) else found):
+        longest = max(longest, float(x[-1] - x[0]) if x.size else 0.0)
         # The estimator's tracks carry their speed; the true road and a CSV do not.
         segs, iso = segments_of(x, h, v, segment_m, spacing_m, estimated=v is not None)
         tracks[name] = {"segments": segs, "iso8608": iso}
+        del x, h, v
+    if longest < segment_m:
+        raise ValueError(f"{path}: the profile is {longest:.1f} m long, shorter than one segment "
+                         f"(--segment-m {segment_m:g})")
     return {"input": path, "tracks": tracks}
 
 

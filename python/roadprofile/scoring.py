@@ -170,25 +170,31 @@ def preview_rms_mm(cells) -> float | None:
     """RMS (mm, 20 m high-passed) of the preview's errors averaged per road cell (logstream.py
     scores each preview against the true road at the same distance ahead of the true front axle).
     The cells are a 1 cm grid: every other one is the high-pass's 2 cm grid, and an empty one
-    takes the line between its nearest neighbours (as interpolating the cells onto that grid)."""
+    takes the line between its nearest grid neighbours that have a value."""
     from roadprofile.logstream import PREVIEW_CELL_M
     spacing = HIGHPASS_SPACING_M
     step = int(round(spacing / PREVIEW_CELL_M))
-    have = np.flatnonzero(cells.count)
-    if have.size < 4 or (have[-1] - have[0]) * PREVIEW_CELL_M < 2 * spacing:
+    ext = cells.extent()
+    if ext is None or (ext[1] - ext[0]) * PREVIEW_CELL_M < 2 * spacing:
         return None
-    i0, i1 = int(have[0]), int(have[-1])
-    at = np.arange(i0, i1, step)
-    c = cells.count[at]
-    eg = np.where(c > 0, cells.sum[at] / np.maximum(c, 1), np.nan)
-    gap = np.isnan(eg)
-    if gap.any():
-        eg[gap] = np.interp(at[gap], have, cells.sum[have] / cells.count[have])
-    del have, c, gap
+    sums, c = cells.strided(ext[0], ext[1], step)
+    have = c > 0
+    if have.sum() < 4:
+        return None
+    eg = sums / np.maximum(c, 1)
+    del sums
+    if not have.all():
+        k = np.flatnonzero(have)
+        gap = np.flatnonzero(~have)
+        eg[gap] = np.interp(gap, k, eg[k])
+        del k, gap
+    del c, have
     hp = _highpass_grid(eg, HIGHPASS_WAVELENGTH_M, spacing)
-    x = (at - i0) * PREVIEW_CELL_M
-    body = (x > 5.0) & (x < x[-1] - 1.0)
-    return _rms(hp[body]) * 1e3
+    del eg
+    # The body of the drive: from 5 m after the first cell to 1 m before the last grid point.
+    x_step = step * PREVIEW_CELL_M
+    a, b = int(np.floor(5.0 / x_step)) + 1, int(np.ceil((hp.size - 1) - 1.0 / x_step))
+    return _rms(hp[a:b]) * 1e3
 
 
 def score_arrays(arrays, bump: tuple[float, float] | None = None) -> dict:
