@@ -47,8 +47,8 @@ def main(argv=None):
     p.add_argument("--seeds", type=int, default=10, help="seeds per accuracy scenario (default 10)")
     p.add_argument("--quick", action="store_true", help="2 seeds and 2-minute speed runs")
     a = p.parse_args(argv)
-    from roadprofile.bench import (accuracy, calibration, latency, network_latency, plant_speed, position_reference,
-                                   replay_soak, replay_speed)
+    from roadprofile.bench import (accuracy, calibration, latency, network_latency, plant_speed, plot_memory,
+                                   position_reference, replay_soak, replay_speed, roughness)
     from roadprofile.lcm_util import binary
     seeds = 2 if a.quick else a.seeds
     minutes = "2" if a.quick else "10"
@@ -75,11 +75,15 @@ def main(argv=None):
     positions = position_reference.main(["--seeds", str(seeds)])
     out = repo_root() / "bench" / "results"
     out.mkdir(parents=True, exist_ok=True)
+    print("== plot memory ==")
+    plot_mem = plot_memory.main(["--minutes", "10" if a.quick else "60"])
+    print("== roughness ==")
+    roughness.main(["--out", str(out / "roughness.md")])
     soak_line = [l for l in soak.stdout.splitlines() if l.startswith("soak") or l.startswith("  heave")]
     (out / "results.json").write_text(json.dumps(dict(info, plant=plant, replay=replay, live=live, soak=soak.stdout,
                                                       replay_soak=long_replay,
                                                       calibration=cal, accuracy=table, network_latency=network["summary"],
-                                                      positions=positions), indent=1))
+                                                      positions=positions, plot_memory=plot_mem), indent=1))
     m = info["machine"]
     md = [f"# Benchmark results\n",
           f"Made by `./tools/bench` on {info['date']}, commit {info['commit']}, {m['cpu']} ({m['cores']} cores, "
@@ -104,7 +108,11 @@ def main(argv=None):
           "Sensor channels at the paper's rates; the measuring process shares the cores",
           "- soak (`build/bin/rp-soak`): " + " ".join(l.strip() for l in soak_line),
           "- replay soak (`python -m roadprofile.bench.replay_soak`): "
-          + long_replay.get("summary", long_replay.get("skipped", "")) + "\n",
+          + long_replay.get("summary", long_replay.get("skipped", "")),
+          f"- `roadprofile plot` of {plot_mem['minutes']:g} min of log ({plot_mem['log_mb']:.0f} MB, "
+          f"`python -m roadprofile.bench.plot_memory`): peak **{plot_mem['plot_peak_mb']:.0f} MB** resident "
+          f"(target < 500 MB for an hour), {plot_mem['plot_s']:.0f} s; a bare read of the same log: "
+          f"{plot_mem['floor_peak_mb']:.0f} MB, {plot_mem['floor_s']:.0f} s\n",
           "## Calibration\n", calibration.format_result(cal) + "\n",
           "## Estimator accuracy\n", accuracy.format_table(table, seeds) + "\n",
           "## Sensor-network latency\n", network["markdown"] + "\n",
