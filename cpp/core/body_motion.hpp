@@ -121,11 +121,10 @@ class ComplementaryBodyMotion {
 // high-pass on the model's input (kRoadLevelCornerRatio times it), relaxes with the shorter
 // kWarmupTimeConstantS. Why: while the road-level corner is fast it also removes the road's
 // body-mode waves (1-1.5 Hz) from the model's input, so the model misses the body's response and
-// the heave takes it from the fast-cornered integrators, with their phase error. With one time
-// constant of 0.5 s for both, ideal sensors on the ISO C road gave 0.7-0.9 mm in the first two
-// seconds (RMS 0.13 mm over 200 m, worst seed 0.32; 0.09 and 0.16 with these). Both parts fast
-// (0.25 s) instead put the offset's start-up error into the heave: bump height errors of 0.8 mm
-// at 30 km/h, against 0.2 (10 seeds each).
+// the heave takes it from the fast-cornered integrators, with their phase error; one slow time
+// constant for both leaves that error in the first seconds of a rough road. Both parts fast
+// instead put the offset's start-up error (an average of few samples) into the heave, where a
+// bump early in the drive shows it as a height error.
 constexpr double kWarmupTimeConstantS = 0.3;
 constexpr double kWarmupOffsetTimeConstantS = 0.9;
 // The gyro bias takes longer to learn than the accelerometers' start level: its own warm-up.
@@ -146,18 +145,15 @@ constexpr RobustReference kGradeRobustness{0.005, 1e-5, 60.0, 30.0, 0.005};
 // The speed's filter learns its bias only within 1.5 mrad of its reference (the flat road's
 // agreement), so that a slow grade is not learnt as bias: the filter then leaves its reference
 // for grade rates down to k1 x trust = 2.3 mrad/s instead of 3.6 (the PI filter's pull peaks at
-// about 0.46 rate / w while its bias follows a ramp). Hill row, 30 seeds: 4.53 -> 4.38 cm per
-// 10 m; long hill 11.39 -> 10.78; ISO C 3.73 -> 3.59; no row worse. The profile's filter keeps
-// the plain band: there it cost 0.01 mm of RMS at 10 km/h and gained nothing.
+// about 0.46 rate / w while its bias follows a ramp). The profile's filter keeps the plain band:
+// its heights do not depend on the speed's pitch.
 constexpr RobustReference kSpeedGradeRobustness{0.005, 1e-5, 60.0, 30.0, 0.0015};
 constexpr double kGradeTrustAfterS = 5.0 * kWarmupPitchTimeConstantS;
 // The grade model's speed pitch (grade_model.hpp): after the warm-up its reference's corner is a
 // tenth of the flat-road one (0.03 rad/s, a time constant of 33 s: a hill's grade is followed by
 // the gyro), its bias moves only at the gyro's drift rate (bias band 0: a grade's rate is not
 // learnt as bias), and it never returns to the plain filter (a 30 s pull to level in the middle
-// of a long hill left a 15 mrad step). Quick evaluation of these values on the long hill, 10
-// seeds: 10.78 -> 7.46 cm per 10 m; a corner of 0.1 rad/s: 8.66 (used alone, without the model
-// choice).
+// of a long hill left a step of its grade in the pitch).
 constexpr double kGradePitchRateRadps = 0.03;
 constexpr RobustReference kGradeModelRobustness{0.005, 1e-5, 1e12, 30.0, 0.0};
 // Corner of the road-level high-pass on the model's road input, relative to the heave corner.

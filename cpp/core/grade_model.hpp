@@ -12,8 +12,8 @@
 // offset prior) run side by side, one per pitch, and the grade model's weight w is its posterior
 // probability from their GPS likelihoods. There is no switching prior: without evidence (the two
 // pitches agree) w stays where it is, between kMinWeight and 1 - kMinWeight so that either model
-// can win back. (A switching probability of 0.01 per GPS sample let w drift towards 0.5 on a
-// flat road and cost the 10 km/h bump row 0.2 cm per 10 m.) The distance moves by the main
+// can win back. (A switching prior would let w drift towards 0.5 on a flat road, where the two
+// pitches agree and nothing pulls it back.) The distance moves by the main
 // filter's step (SpeedMixture, with its two-component prior) plus w times the grade model's step
 // minus the level model's, so that where w is small it is the main filter's.
 #pragma once
