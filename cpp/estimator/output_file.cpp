@@ -29,6 +29,19 @@ OutputFile::OutputFile(std::string path) : path_(std::move(path)) {
     error_ = "cannot write " + path_ + ": it is a folder";
     return;
   }
+  if (stat(path_.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    // A device, a pipe or a socket (/dev/null, a FIFO to another program): written as it is. A
+    // temporary file renamed over it would replace the device node with a regular file.
+    const int fd = open(path_.c_str(), O_WRONLY);
+    if (fd < 0) {
+      error_ = "cannot write " + path_ + ": " + std::strerror(errno);
+      return;
+    }
+    close(fd);
+    temp_ = path_;
+    direct_ = true;
+    return;
+  }
   const std::string folder = folder_of(path_);
   std::string t = (folder == "." && path_.find('/') == std::string::npos ? "" : folder + "/") + "." + name_of(path_) + ".XXXXXX";
   std::vector<char> buf(t.begin(), t.end());
@@ -47,7 +60,7 @@ OutputFile::OutputFile(std::string path) : path_(std::move(path)) {
 }
 
 OutputFile::~OutputFile() {
-  if (!committed_ && !temp_.empty()) unlink(temp_.c_str());
+  if (!committed_ && !direct_ && !temp_.empty()) unlink(temp_.c_str());
 }
 
 void OutputFile::fail(int e) {
@@ -56,6 +69,10 @@ void OutputFile::fail(int e) {
 
 bool OutputFile::commit() {
   if (!ok() || temp_.empty()) return false;
+  if (direct_) {
+    committed_ = true;
+    return true;
+  }
   const int fd = open(temp_.c_str(), O_RDONLY);
   if (fd < 0 || fsync(fd) != 0) fail(errno);
   if (fd >= 0) close(fd);

@@ -1,7 +1,8 @@
 // Outputs that are complete or absent: each is written to a temporary file beside its final name
 // and renamed over it only once everything is written and synced. A failed run (a full disk, no
 // permission, a bad input found half-way) leaves the old file as it was and no partial file under
-// the final name. Used by the estimator's replay and by the calibration tool.
+// the final name. Used by the estimator's replay and by the calibration tool. An existing output
+// that is not a regular file (/dev/null, a FIFO) is written in place.
 #pragma once
 
 #include <string>
@@ -30,6 +31,7 @@ class OutputFile {
  private:
   std::string path_, temp_, error_;
   bool committed_ = false;
+  bool direct_ = false;  // not a regular file (/dev/null, a FIFO): written in place, not renamed
 };
 
 // Writes text into out's temporary file (not committed); "" on success, else the one-line reason.

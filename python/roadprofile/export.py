@@ -49,6 +49,7 @@ def add_parser(sub):
                         "(default 0: none; ERD and CRG refuse a profile with gaps)")
     p.add_argument("--crg-width-m", type=float, default=1.0, help="width of the CRG road the track is copied across")
     p.add_argument("-o", "--output", metavar="FILE", help="where to write (default: LOG's name with the format's suffix)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=run)
     return p
 
@@ -249,7 +250,7 @@ def run(args) -> int:
             return fail(str(exc))
     try:
         check_log_file(args.log)
-        log = stream_log(args.log)
+        log = stream_log(args.log, progress=not args.quiet and sys.stderr.isatty())
     except LogError as exc:
         return fail(str(exc))
     p = fused_profile(log, args.spacing_m)

@@ -54,7 +54,7 @@ def add_parser(sub):
                    help="the grid the profile is resampled to, at most 0.25 (default 0.05)")
     p.add_argument("--json", metavar="FILE", help="also write the result as JSON")
     p.add_argument("--csv", metavar="FILE", help="also write the segments as CSV")
-    p.add_argument("-q", "--quiet", action="store_true", help="no table on stdout")
+    p.add_argument("-q", "--quiet", action="store_true", help="no table on stdout, no progress bar")
     p.set_defaults(run=run)
     return p
 
@@ -145,7 +145,7 @@ def _csv_profile(path: str) -> tuple[np.ndarray, np.ndarray]:
     return x, h
 
 
-def tracks_of(path: str, spacing_m: float = 0.05) -> dict:
+def tracks_of(path: str, spacing_m: float = 0.05, progress: bool = False) -> dict:
     """name -> (distance_m, height_m, speed_mps or None) of the valid samples, in path order: each
     laser's and the lasers fused (an estimator log), the true road (a simulated log), or the one
     track of a CSV, ERD or OpenCRG profile."""
@@ -169,7 +169,7 @@ def tracks_of(path: str, spacing_m: float = 0.05) -> dict:
     check_log_file(path)
     from roadprofile.logstream import stream_log
     try:
-        log = stream_log(path)
+        log = stream_log(path, progress=progress)
     except LogError as exc:
         raise ValueError(str(exc)) from None
     out = log_tracks(log, spacing_m)
@@ -253,8 +253,8 @@ def segments_of(x, h, speed, segment_m: float, spacing_m: float, estimated: bool
     return segs, iso8608(z, spacing_m, band)
 
 
-def analyse(path: str, segment_m: float, spacing_m: float) -> dict:
-    return analyse_tracks(path, tracks_of(path, spacing_m), segment_m, spacing_m)
+def analyse(path: str, segment_m: float, spacing_m: float, progress: bool = False) -> dict:
+    return analyse_tracks(path, tracks_of(path, spacing_m, progress), segment_m, spacing_m)
 
 
 def analyse_tracks(path: str, found, segment_m: float, spacing_m: float) -> dict:
@@ -325,12 +325,15 @@ def run(args) -> int:
     if not args.segment_m >= 1.0:
         print("roadprofile roughness: error: --segment-m must be at least 1", file=sys.stderr)
         return 2
-    jobs = [(p, args.segment_m, args.spacing_m) for p in args.inputs]
-    if len(jobs) == 1:
-        results = [_analyse(jobs[0])]
-    else:
+    show = not args.quiet and sys.stderr.isatty()
+    if len(args.inputs) == 1:  # the log's reading has its progress bar
+        results = [_analyse((args.inputs[0], args.segment_m, args.spacing_m, show))]
+    else:  # one bar over the inputs, analysed in parallel
+        from tqdm import tqdm
+        jobs = [(p, args.segment_m, args.spacing_m) for p in args.inputs]
         with ProcessPoolExecutor(max_workers=min(len(jobs), os.cpu_count() or 1)) as pool:
-            results = list(pool.map(_analyse, jobs))
+            results = list(tqdm(pool.map(_analyse, jobs), total=len(jobs), desc="roughness", unit="input",
+                                disable=not show, leave=False))
     bad = [r for r in results if "error" in r]
     for r in bad:
         print(f"roadprofile roughness: error: {r['error']}", file=sys.stderr)

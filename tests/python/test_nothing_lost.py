@@ -252,3 +252,31 @@ def test_a_replay_and_an_export_onto_a_really_full_filesystem_keep_the_old_file(
     lines = err.strip().splitlines()
     assert rc == 1 and len(lines) == 1 and "cannot write" in lines[0] and "No space left" in lines[0], err
     assert after == OLD and listing == ["o.lcmlog"]
+
+
+def test_an_output_that_is_a_pipe_is_written_in_place_not_replaced(bin_dir, sim_log, tmp_path):
+    # A device or a pipe (/dev/null, a FIFO to another program) as the output: written into, not
+    # replaced by a renamed regular file (which, for /dev/null, would take the device away).
+    import stat
+    import threading
+    log = sim_log("bump30", "--road", "bump", "--speed-kph", "30")
+    for name, argv in (("estimator", [bin_dir / "roadprofile-estimator", "--quiet", "--replay", log, "--output"]),
+                       ("export", [sys.executable, "-m", "roadprofile.cli", "export", "--quiet", tmp_path / "est.lcmlog",
+                                   "--output"])):
+        if name == "export":
+            assert _run([bin_dir / "roadprofile-estimator", "--quiet", "--replay", log, "-o",
+                         tmp_path / "est.lcmlog"]).returncode == 0
+        fifo = tmp_path / f"{name}.fifo"
+        os.mkfifo(fifo)
+        got = bytearray()
+        reader = threading.Thread(target=lambda: got.extend(open(fifo, "rb").read()), daemon=True)
+        reader.start()
+        r = _run([*argv, fifo], timeout=120)
+        reader.join(30)
+        assert r.returncode == 0, r.stderr
+        assert stat.S_ISFIFO(os.stat(fifo).st_mode), f"{name} replaced the pipe"
+        assert not [p for p in tmp_path.iterdir() if p.name.startswith(f".{name}.fifo")]
+        if name == "estimator":
+            assert got[:4] == b"\xed\xa1\xda\x01" and len(got) > 100_000  # an LCM log came through
+        else:
+            assert got.decode().splitlines()[0].startswith("# road profile from")
