@@ -106,3 +106,17 @@ def test_the_readmes_roughness_line_states_the_worst_cells_of_the_roughness_benc
     assert blocks["roughness"] == "| table |"
     line = blocks["roughness_summary"]
     assert "within 0.6 % (median) and 3.1 % (worst)" in line and "22-49 %" in line and "right on 1 of 2" in line, line
+
+
+def test_the_readmes_summary_is_the_configs_default_mode_even_with_other_modes_in_the_table():
+    # The accuracy table also has mode kalman's rows: the README's column is the default mode's
+    # (the config's estimator.mode), whatever other modes the table holds.
+    from roadprofile.bench.readme import summary_from_accuracy
+    from roadprofile.config import Config
+    table = blocks_from_results(RESULTS)["accuracy"] + (
+        "\n| bump | kalman | 0.55 (0.60) | 0.13 (0.17) | 0.19 (0.64) | 9.99 (9.99) | 0.13 (0.18) |")
+    assert Config().estimator["mode"] == "complementary"
+    line = next(ln for ln in summary_from_accuracy(table).splitlines() if ln.startswith("| bump |"))
+    assert "**0.11**" in line and "0.55" not in line, line
+    line = next(ln for ln in summary_from_accuracy(table, "kalman").splitlines() if ln.startswith("| bump |"))
+    assert "**0.55**" in line, line

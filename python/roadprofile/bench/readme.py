@@ -50,9 +50,15 @@ def _median(cell: str) -> str:
     return cell.split()[0] if cell.strip() and cell.strip() != "-" else "-"
 
 
-def summary_from_accuracy(accuracy: str) -> str:
+def _config_default_mode() -> str:
+    from roadprofile.config import Config
+    return str(Config().estimator["mode"])
+
+
+def summary_from_accuracy(accuracy: str, default_mode: str | None = None) -> str:
     """The README's table: per scenario, the height RMS of the raw signal, the paper's method and
-    the default mode, and the position drift of the default mode causal and offline."""
+    the default mode (the config's estimator.mode; other modes' rows are left to
+    docs/accuracy.md), and the position drift of the default mode causal and offline."""
     rows: dict[str, dict[str, list[str]]] = {}
     header = None
     for line in accuracy.splitlines():
@@ -68,9 +74,9 @@ def summary_from_accuracy(accuracy: str) -> str:
         raise ValueError("the accuracy section has no table with a 'scenario' header")
     rms, pos = header.index("RMS mm"), header.index("position drift / 10 m cm")
     modes = {m for r in rows.values() for m in r}
-    default = next((m for m in ("kalman", "complementary") if m in modes), None)
-    if default is None:
-        raise ValueError("the accuracy table has no default-mode rows")
+    default = default_mode if default_mode is not None else _config_default_mode()
+    if default not in modes:
+        raise ValueError(f"the accuracy table has no rows of the default mode ({default})")
     out = [f"| scenario | raw mm | paper mm | roadprofile mm | position cm per 10 m | offline position |",
            "|---|---|---|---|---|---|"]
     for name, r in rows.items():
