@@ -191,3 +191,19 @@ def test_spy_text_on_a_log_stops_at_its_end_with_every_message_counted(sim_log):
     counted = int(row.split()[2])
     assert counted >= 0.98 * in_log, (counted, in_log)
     assert time.monotonic() - t0 < 60
+
+
+def test_the_readmes_demo_runs_and_leaves_nothing_new_in_the_checkout(root, tmp_path):
+    # The README's first command, as a user runs it (tools/demo: bootstrap, then the live demo),
+    # into a folder of the test's; afterwards the checkout has no file that is neither tracked
+    # nor ignored (a build log in the root, a stray output).
+    before = set(subprocess.run(["git", "-C", str(root), "ls-files", "--others", "--exclude-standard"],
+                                capture_output=True, text=True, check=True).stdout.split())
+    r = subprocess.run([str(root / "tools" / "demo"), "-o", str(tmp_path / "demo")], capture_output=True, text=True,
+                       timeout=600, env=lcm_env())
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    assert (tmp_path / "demo" / "accuracy.txt").stat().st_size > 0
+    assert list((tmp_path / "demo" / "plots").glob("*.png"))
+    after = set(subprocess.run(["git", "-C", str(root), "ls-files", "--others", "--exclude-standard"],
+                               capture_output=True, text=True, check=True).stdout.split())
+    assert after <= before, f"new untracked files: {sorted(after - before)}"
