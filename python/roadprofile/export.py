@@ -235,7 +235,8 @@ def run(args) -> int:
 
     fmt = args.format
     if fmt is None:
-        suffix = str(args.output or "").rsplit(".", 1)[-1].lower() if args.output and "." in str(args.output) else ""
+        from pathlib import Path
+        suffix = Path(args.output).suffix[1:].lower() if args.output else ""
         fmt = suffix if suffix in FORMATS else "csv"
     if not 0.0 < args.spacing_m <= 1.0:
         return fail("--spacing-m must be in (0, 1]")

@@ -185,7 +185,7 @@ def run(args) -> int:
         try:
             check_log_file(path)
             log = stream_log(path, progress=not args.quiet and sys.stderr.isatty())
-            tracks = {k: v for k, v in log_tracks(log, args.spacing_m).items()}
+            tracks = log_tracks(log, args.spacing_m)
             if not any(not k.startswith("true road") for k in tracks):
                 return fail(f"{path}: no ROAD_PROFILE points (replay the sensors' log through "
                             "roadprofile-estimator first)")
