@@ -44,6 +44,8 @@ KalmanEstimator::KalmanEstimator(const SystemConfig& c)
     remeasures_.push_back(ahead < front - 2.0 * c.estimator.preview_spacing_m ? 1 : 0);
   }
   observe_only_.assign(mounts_.size(), 0);
+  for (size_t i = 0; i < mounts_.size(); ++i)
+    if (!remeasures_[i]) { front_laser_ = static_cast<int>(i); break; }
 }
 
 void KalmanEstimator::observe_only(int laser) { observe_only_.at(static_cast<size_t>(laser)) = 1; }
@@ -429,6 +431,13 @@ void KalmanEstimator::emit(const LaserSample& s, bool inertial_missing) {
   if (p.valid) {
     if (!remeasures_[li]) learn_roughness(p.distance_m, p.height_m);
     map_.add(s.laser_index, p.distance_m, p.height_m);
+    if (remeasures_[li]) {
+      // This laser and the front one see the same road: a one-sample spike of either, which the
+      // other does not see, is taken out of the map before the wheels get there.
+      const double sl = config_.sensors.laser_noise_m, r = typical_roughness_m2pm(), gate = filter_.gate_sigma();
+      map_.take_out_spikes(s.laser_index, front_laser_, sl, r, gate);
+      map_.take_out_spikes(front_laser_, s.laser_index, sl, r, gate);
+    }
     last_laser_ok_utime_ = s.utime;
   } else {
     break_line();
@@ -448,25 +457,54 @@ void KalmanEstimator::fuse_road(const LaserSample& s) {
   if (!map_shape(at, std::abs(x(F::kV)), &h0, &slope, &join)) return;
   // Both lasers' noise, and the map's error between laser samples.
   const double sl = config_.sensors.laser_noise_m;
-  const double variance = 2.0 * sl * sl + join * join;
+  // And the road between the front laser's samples, unknown to the map: a random walk of
+  // roughness r strays from the straight join by a Brownian bridge of variance r spacing / 6 on
+  // average. The typical roughness, not the mean: a sharp feature, which the join's curvature
+  // term already covers, does not weaken the measurement around it.
+  const double spacing = std::max(map_.spacing_m(), std::abs(x(F::kV)) / config_.sensors.rate_hz);
+  const double variance = 2.0 * sl * sl + join * join + typical_roughness_m2pm() * spacing / 6.0;
   if (!filter_.update_road(m, s.distance_m, h0, slope, variance)) return;
   st.roads[static_cast<size_t>(st.num_roads++)] = {s.laser_index, s.distance_m, h0, slope, variance};
   st.x = filter_.x();
   st.P = filter_.P();
 }
 
+double KalmanEstimator::typical_roughness_m2pm() const {
+  // The median of the last steps: each is a square of a normal step (chi-square with one degree
+  // of freedom, median 0.455 times its mean), so a spike's two steps among them do not count.
+  const size_t n = std::min(rough_step_count_, rough_steps_.size());
+  if (n == 0) return roughness_m2pm_;
+  std::array<double, 32> v = rough_steps_;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(n / 2), v.begin() + static_cast<long>(n));
+  return v[n / 2] / 0.455;
+}
+
 void KalmanEstimator::learn_roughness(double x, double h) {
-  // The road's roughness from the front-most laser's consecutive samples: the mean square of
-  // their height step per metre, less the part the laser's noise makes, averaged over the last
+  // The road's roughness from the front-most laser's consecutive samples. An ISO 8608 road with
+  // w = 2 is a random walk in distance: its slope over a step d has variance r / d about the
+  // local grade, and the grade itself (a hill) is no roughness. So each change of slope between
+  // consecutive steps, less the part the laser's noise makes, gives r; averaged over the last
   // kRoughnessLengthM of road.
   constexpr double kRoughnessLengthM = 5.0;
   const double d = x - rough_last_x_m_;
   if (rough_have_last_ && d > 1e-4 && d < 0.5) {
-    const double sl = config_.sensors.laser_noise_m;
-    const double dh = h - rough_last_h_m_;
-    const double sample = std::max(0.0, (dh * dh - 2.0 * sl * sl) / d);
-    const double w = std::min(1.0, d / kRoughnessLengthM);
-    roughness_m2pm_ += w * (sample - roughness_m2pm_);
+    const double slope = (h - rough_last_h_m_) / d;
+    if (rough_have_slope_) {
+      const double d0 = rough_last_d_m_, sl = config_.sensors.laser_noise_m;
+      const double ds = slope - rough_last_slope_;
+      // Var(ds) = r (1/d + 1/d0) + noise^2 (1/d^2 + (1/d + 1/d0)^2 + 1/d0^2).
+      const double k = 1.0 / d + 1.0 / d0;
+      const double noise = sl * sl * (1.0 / (d * d) + k * k + 1.0 / (d0 * d0));
+      const double sample = std::max(0.0, (ds * ds - noise) / k);
+      const double w = std::min(1.0, d / kRoughnessLengthM);
+      roughness_m2pm_ += w * (sample - roughness_m2pm_);
+      rough_steps_[rough_step_count_++ % rough_steps_.size()] = sample;
+    }
+    rough_have_slope_ = true;
+    rough_last_slope_ = slope;
+    rough_last_d_m_ = d;
+  } else {
+    rough_have_slope_ = false;
   }
   rough_have_last_ = true;
   rough_last_x_m_ = x;

@@ -123,6 +123,7 @@ class KalmanEstimator {
   std::vector<LaserMount> mounts_;
   std::vector<uint8_t> remeasures_;  // per laser: its footprint is behind another laser's
   std::vector<uint8_t> observe_only_;  // per laser: observe_only()
+  int front_laser_ = 0;                 // the laser whose footprint is the front-most
   int64_t period_us_, window_us_, timeout_us_;
   RingBuffer<ImuSample> imu_;
   RingBuffer<CornerAccelSample> corners_;
@@ -137,7 +138,13 @@ class KalmanEstimator {
   HalfCarFilter::Input last_input_;
   // The road's roughness (m^2 of height step variance per metre of road), learnt by the lasers.
   double roughness_m2pm_ = 0.0, rough_last_x_m_ = 0.0, rough_last_h_m_ = 0.0;
+  // Its last steps (the same per-metre squares), for a roughness that one spike does not move.
+  std::array<double, 32> rough_steps_{};
+  size_t rough_step_count_ = 0;
+  double typical_roughness_m2pm() const;
   bool rough_have_last_ = false;
+  bool rough_have_slope_ = false;
+  double rough_last_slope_ = 0.0, rough_last_d_m_ = 0.0;
 
   int64_t last_imu_utime_ = INT64_MIN, last_corner_utime_ = INT64_MIN, last_speed_utime_ = INT64_MIN;
   std::vector<int64_t> last_laser_utime_;

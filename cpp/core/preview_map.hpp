@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/fusion/ring_buffer.hpp"
+
 namespace roadprofile {
 
 class PreviewMap {
@@ -27,6 +29,16 @@ class PreviewMap {
   bool interpolated_at(double x_m, double* height_m) const;
   double spacing_m() const { return spacing_; }
 
+  // Takes out of the map the one-sample spikes of `laser` that `other` (a laser that sees the
+  // same road) shows it did not see: a point of `laser` that bulges off the chord of its
+  // neighbours by more than `gate` sigmas of their noise and of the road between them, where the
+  // two lasers' difference bulges by as much the other way. A road feature both see does not
+  // change their difference, however sharp it is. Each point is tested once, when its next point
+  // has come and `other` has covered all three. Returns how many were taken out.
+  int take_out_spikes(int laser, int other, double noise_m, double roughness_m2pm, double gate);
+  // The height of `laser`'s own line at x_m (between two of its joined points); false off it.
+  bool line_at(int laser, double x_m, double* h_m) const;
+
  private:
   struct Cell { int64_t index = INT64_MIN; double sum = 0.0; int count = 0; };
   struct Last {
@@ -35,12 +47,21 @@ class PreviewMap {
     bool provisional = false;  // the point itself sits in its cell until a line reaches the centre
     int64_t provisional_cell = 0;
   };
+  // A laser's point: where, how high, and whether a line from the previous point was drawn.
+  struct Point { double x = 0.0, h = 0.0; bool joined = false; };
+  static constexpr size_t kHistory = 64;  // points per laser kept for retract()
+  // Adds (sign +1) or takes out (-1) the cells of the line from a to b, as add() draws it.
+  void line(const Point& a, const Point& b, int sign);
+  // Point i of `laser` goes: its two lines are replaced by one joining its neighbours.
+  void retract(int laser, size_t i);
   void put(int64_t index, double h);
   void unput(int64_t index, double h);
   bool cell(int64_t index, double* h) const;
   double spacing_;
   std::vector<Cell> cells_;
   std::vector<Last> last_;
+  std::vector<RingBuffer<Point>> points_;
+  std::vector<double> tested_x_;  // per laser: its points up to here have been tested for spikes
 };
 
 }  // namespace roadprofile

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "core/estimator.hpp"
@@ -172,6 +173,66 @@ TEST(HalfCarFilter, ATiltedBeamOnAFlatRoadReadsZeroAtAnyPitch) {
     ASSERT_TRUE(f.update_road(m, d, 0.0, 0.0, 1e-8));
     EXPECT_NEAR(f.x()(HalfCarFilter::kZ), 0.004, 1e-12) << "pitch " << pitch;
     EXPECT_NEAR(f.x()(HalfCarFilter::kTheta), pitch, 1e-12) << "pitch " << pitch;
+  }
+}
+
+// The road map under the wheels (the preview's heights from x0_m to x1_m) when the front axle is
+// at x_m: the drive fed in order (the GPS 0.1 s late), stopped there.
+std::vector<double> map_when_axle_at(const SystemConfig& c, const std::vector<test::DriveSample>& d, double x_m,
+                                     double x0_m, double x1_m) {
+  Estimator est(c);
+  ProfilePoint unused;
+  const size_t gps_delay = static_cast<size_t>(std::llround(0.1 * c.sensors.rate_hz));
+  for (size_t k = 0; k < d.size(); ++k) {
+    est.add_imu(d[k].imu);
+    est.add_corner_accel(d[k].corner);
+    if (k >= gps_delay && d[k - gps_delay].gps) est.add_speed(d[k - gps_delay].speed);
+    for (const LaserSample& l : d[k].lasers) est.add_laser(l, &unused);
+    while (est.next_point(&unused)) {}
+    const Preview& p = est.preview();
+    if (p.front_axle_distance_m < x_m) continue;
+    std::vector<double> h;
+    for (size_t i = 0; i < p.height_m.size(); ++i) {
+      const double x = p.front_axle_distance_m + static_cast<double>(i) * p.spacing_m;
+      if (x >= x0_m && x <= x1_m) h.push_back(p.valid[i] ? p.height_m[i] : NAN);
+    }
+    return h;
+  }
+  return {};
+}
+
+TEST(KalmanEstimator, AOneSampleLaserSpikeDoesNotDriveTheModel) {
+  // A 30 mm spike in one sample of either laser (a wet spot, a reflection). The other laser does
+  // not see it, and a tyre would envelop anything that short: it is taken out of the road map
+  // before the wheels get there, so the map under the front wheel is the map without it. Every
+  // other point moves by less than 1 % of the spike (before the rear laser has passed it, the
+  // spike is in the map its measurements are held against).
+  const SystemConfig c = kalman_config();
+  const auto clean = test::drive(c, test::sine_road(0.004, 2.0, 3.0), 12.0, 5.0, {}, 0.02);
+  const size_t k = 600;  // 3 s in
+  for (size_t laser : {size_t{0}, size_t{1}}) {
+    for (double spike_m : {-0.03, 0.03}) {
+      auto spiked = clean;
+      spiked[k].lasers[laser].distance_m += spike_m;
+      const double x = clean[k].laser_footprint_m[laser];
+      // The map where the spike was, with the front wheel 5 cm before it.
+      const auto ma = map_when_axle_at(c, clean, x - 0.05, x - 0.1, x + 0.1);
+      const auto mb = map_when_axle_at(c, spiked, x - 0.05, x - 0.1, x + 0.1);
+      ASSERT_EQ(ma.size(), mb.size());
+      ASSERT_GT(ma.size(), 10u);
+      double map_worst = 0.0;
+      for (size_t i = 0; i < ma.size(); ++i) map_worst = std::max(map_worst, std::abs(mb[i] - ma[i]));
+      EXPECT_LT(map_worst, 0.05e-3) << "laser " << laser + 1 << ", spike " << spike_m * 1e3 << " mm";
+      Estimator a(c), b(c);
+      const auto pa = run_in_order(&a, clean), pb = run_in_order(&b, spiked);
+      ASSERT_EQ(pa.size(), pb.size());
+      double worst = 0.0;
+      for (size_t i = 0; i < pa.size(); ++i) {
+        if (pa[i].p.utime == clean[k].imu.utime && static_cast<size_t>(pa[i].p.laser_index) == laser) continue;
+        worst = std::max(worst, std::abs(pb[i].p.height_m - pa[i].p.height_m));
+      }
+      EXPECT_LT(worst, 0.01 * std::abs(spike_m)) << "laser " << laser + 1 << ", spike " << spike_m * 1e3 << " mm";
+    }
   }
 }
 

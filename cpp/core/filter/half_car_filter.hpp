@@ -101,6 +101,8 @@ class HalfCarFilter {
   // The model's accelerations for the current state and input: rows kDz..kDzr of A x + B u.
   double acceleration(int row, const Input& u) const;
   int contact() const { return mode_; }
+  // How many predicted sigmas an innovation may be before the measurement is an outlier.
+  double gate_sigma() const { return gate_sigma_; }
   // The last predict's state transition on the states with dynamics (the identity on the
   // offsets), its sub-steps' product when it had them: what a smoother needs of the step.
   const MovingMat& transition() const { return transition_; }
