@@ -462,7 +462,12 @@ void KalmanEstimator::fuse_road(const LaserSample& s) {
   // average. The typical roughness, not the mean: a sharp feature, which the join's curvature
   // term already covers, does not weaken the measurement around it.
   const double spacing = std::max(map_.spacing_m(), std::abs(x(F::kV)) / config_.sensors.rate_hz);
-  const double variance = 2.0 * sl * sl + join * join + typical_roughness_m2pm() * spacing / 6.0;
+  // And the map's own error: the front laser mapped the road from the state of a moment ago,
+  // whose heave and pitch were as uncertain as the filter's now (or more). Counted as if
+  // independent of the state now, which it is not (see docs/kalman.md, open work 1).
+  const LaserMount& front = mounts_[static_cast<size_t>(front_laser_)];
+  const double map_var = filter_.road_height_variance(front, front.mount_height_m / std::cos(front.beam_angle_rad));
+  const double variance = 2.0 * sl * sl + join * join + typical_roughness_m2pm() * spacing / 6.0 + map_var;
   if (!filter_.update_road(m, s.distance_m, h0, slope, variance)) return;
   st.roads[static_cast<size_t>(st.num_roads++)] = {s.laser_index, s.distance_m, h0, slope, variance};
   st.x = filter_.x();

@@ -314,13 +314,26 @@ bool HalfCarFilter::update_speed(double speed_mps, double dt, const Input& u) {
   return ok;
 }
 
+void HalfCarFilter::footprint_sensitivity(const LaserMount& m, double d, double* dh_dtheta, double* dx_dtheta) const {
+  // road_point_exact's geometry: the footprint's height and its place ahead of the front axle,
+  // differentiated in the pitch (the heave moves the height one for one).
+  const double th = x_(kTheta), c = std::cos(th), sn = std::sin(th), beam = m.beam_angle_rad - th;
+  *dh_dtheta = -m.ahead_of_cg_m * c - m.above_cg_m * sn - d * std::sin(beam);
+  *dx_dtheta = -m.ahead_of_cg_m * sn + m.above_cg_m * c - d * std::cos(beam);
+}
+
+double HalfCarFilter::road_height_variance(const LaserMount& m, double d) const {
+  double dh, dx;
+  footprint_sensitivity(m, d, &dh, &dx);
+  return P_(kZ, kZ) + 2.0 * dh * P_(kZ, kTheta) + dh * dh * P_(kTheta, kTheta);
+}
+
 bool HalfCarFilter::update_road(const LaserMount& m, double d, double map_m, double map_slope, double variance) {
   innov_index_ = 7;
-  const double th = x_(kTheta), c = std::cos(th), sn = std::sin(th), beam = m.beam_angle_rad - th;
-  // road_point_exact's geometry: the footprint's height and its place ahead of the front axle.
+  const double th = x_(kTheta);
   const RoadPoint p = road_point_exact(m, c_.vehicle.cg_height_m, c_.vehicle.cg_to_front_axle_m, d, x_(kZ), th);
-  const double dh_dtheta = -m.ahead_of_cg_m * c - m.above_cg_m * sn - d * std::sin(beam);
-  const double dx_dtheta = -m.ahead_of_cg_m * sn + m.above_cg_m * c - d * std::cos(beam);
+  double dh_dtheta, dx_dtheta;
+  footprint_sensitivity(m, d, &dh_dtheta, &dx_dtheta);
   (void)p.footprint_ahead_of_axle_m;
   Row H = Row::Zero();  // of (laser's height - map's height at the footprint)
   H(kZ) = 1.0;

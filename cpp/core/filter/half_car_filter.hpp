@@ -94,6 +94,9 @@ class HalfCarFilter {
   // pitch of that moment (the lasers' baseline), and the distance on a sloped road.
   bool update_road(const LaserMount& mount, double distance_m, double map_m, double map_slope, double variance);
 
+  // The variance of the road height a laser at range_m reads, from the heave's and the pitch's.
+  double road_height_variance(const LaserMount& mount, double range_m) const;
+
   const Vec& x() const { return x_; }
   const Mat& P() const { return P_; }
   void set(const Vec& x, const Mat& P) { x_ = x; P_ = P; }
@@ -113,6 +116,7 @@ class HalfCarFilter {
 
  private:
   bool scalar_update(const Row& H, double innovation, double variance);
+  void footprint_sensitivity(const LaserMount& m, double range_m, double* dh_dtheta, double* dx_dtheta) const;
   void symmetric();
   Eigen::Matrix<double, kInputs, 1> input_vector(const Input& u) const;
   int contact_mode(const Vec& x, const Input& u) const;
