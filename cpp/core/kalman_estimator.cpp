@@ -434,7 +434,7 @@ void KalmanEstimator::emit(const LaserSample& s, bool inertial_missing) {
     if (remeasures_[li]) {
       // This laser and the front one see the same road: a one-sample spike of either, which the
       // other does not see, is taken out of the map before the wheels get there.
-      const double sl = config_.sensors.laser_noise_m, r = typical_roughness_m2pm(), gate = filter_.gate_sigma();
+      const double sl = config_.sensors.laser_noise_m, r = typical_roughness_m2pm_, gate = filter_.gate_sigma();
       map_.take_out_spikes(s.laser_index, front_laser_, sl, r, gate);
       map_.take_out_spikes(front_laser_, s.laser_index, sl, r, gate);
     }
@@ -467,21 +467,11 @@ void KalmanEstimator::fuse_road(const LaserSample& s) {
   // independent of the state now, which it is not (see docs/kalman.md, open work 1).
   const LaserMount& front = mounts_[static_cast<size_t>(front_laser_)];
   const double map_var = filter_.road_height_variance(front, front.mount_height_m / std::cos(front.beam_angle_rad));
-  const double variance = 2.0 * sl * sl + join * join + typical_roughness_m2pm() * spacing / 6.0 + map_var;
+  const double variance = 2.0 * sl * sl + join * join + typical_roughness_m2pm_ * spacing / 6.0 + map_var;
   if (!filter_.update_road(m, s.distance_m, h0, slope, variance)) return;
   st.roads[static_cast<size_t>(st.num_roads++)] = {s.laser_index, s.distance_m, h0, slope, variance};
   st.x = filter_.x();
   st.P = filter_.P();
-}
-
-double KalmanEstimator::typical_roughness_m2pm() const {
-  // The median of the last steps: each is a square of a normal step (chi-square with one degree
-  // of freedom, median 0.455 times its mean), so a spike's two steps among them do not count.
-  const size_t n = std::min(rough_step_count_, rough_steps_.size());
-  if (n == 0) return roughness_m2pm_;
-  std::array<double, 32> v = rough_steps_;
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(n / 2), v.begin() + static_cast<long>(n));
-  return v[n / 2] / 0.455;
 }
 
 void KalmanEstimator::learn_roughness(double x, double h) {
@@ -504,6 +494,13 @@ void KalmanEstimator::learn_roughness(double x, double h) {
       const double w = std::min(1.0, d / kRoughnessLengthM);
       roughness_m2pm_ += w * (sample - roughness_m2pm_);
       rough_steps_[rough_step_count_++ % rough_steps_.size()] = sample;
+      // The typical roughness: the median of the last steps. Each is a square of a normal step
+      // (chi-square with one degree of freedom, median 0.455 times its mean), so a spike's two
+      // steps among them do not count.
+      const size_t n = std::min(rough_step_count_, rough_steps_.size());
+      std::array<double, 32> v = rough_steps_;
+      std::nth_element(v.begin(), v.begin() + static_cast<long>(n / 2), v.begin() + static_cast<long>(n));
+      typical_roughness_m2pm_ = v[n / 2] / 0.455;
     }
     rough_have_slope_ = true;
     rough_last_slope_ = slope;

@@ -138,10 +138,11 @@ class KalmanEstimator {
   HalfCarFilter::Input last_input_;
   // The road's roughness (m^2 of height step variance per metre of road), learnt by the lasers.
   double roughness_m2pm_ = 0.0, rough_last_x_m_ = 0.0, rough_last_h_m_ = 0.0;
-  // Its last steps (the same per-metre squares), for a roughness that one spike does not move.
+  // Its last steps (the same per-metre squares), and their median: a roughness that one spike
+  // does not move.
   std::array<double, 32> rough_steps_{};
   size_t rough_step_count_ = 0;
-  double typical_roughness_m2pm() const;
+  double typical_roughness_m2pm_ = 0.0;
   bool rough_have_last_ = false;
   bool rough_have_slope_ = false;
   double rough_last_slope_ = 0.0, rough_last_d_m_ = 0.0;

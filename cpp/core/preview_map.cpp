@@ -99,11 +99,10 @@ void PreviewMap::retract(int laser, size_t i) {
   p.pop_back();
 }
 
-int PreviewMap::take_out_spikes(int laser, int other, double noise, double roughness, double gate) {
+void PreviewMap::take_out_spikes(int laser, int other, double noise, double roughness, double gate) {
   RingBuffer<Point>& p = points_[static_cast<size_t>(laser)];
   const RingBuffer<Point>& o = points_[static_cast<size_t>(other)];
   double& tested = tested_x_[static_cast<size_t>(laser)];
-  int taken = 0;
   // The first untested point, from the newest back (a few).
   size_t first = p.size();
   while (first > 1 && p[first - 1].x > tested) --first;
@@ -126,11 +125,9 @@ int PreviewMap::take_out_spikes(int laser, int other, double noise, double rough
     const double sigma = std::sqrt(1.5 * noise * noise + roughness * (b.x - a.x) / 4.0 + (db - da) * (db - da));
     if (std::abs(bulge) > gate * sigma && std::abs(dbulge + bulge) < 0.5 * std::abs(bulge)) {
       retract(laser, i);
-      ++taken;
       --i;  // the next point now sits at i
     }
   }
-  return taken;
 }
 
 bool PreviewMap::cell(int64_t k, double* h) const {

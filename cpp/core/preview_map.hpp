@@ -34,8 +34,8 @@ class PreviewMap {
   // neighbours by more than `gate` sigmas of their noise and of the road between them, where the
   // two lasers' difference bulges by as much the other way. A road feature both see does not
   // change their difference, however sharp it is. Each point is tested once, when its next point
-  // has come and `other` has covered all three. Returns how many were taken out.
-  int take_out_spikes(int laser, int other, double noise_m, double roughness_m2pm, double gate);
+  // has come and `other` has covered all three.
+  void take_out_spikes(int laser, int other, double noise_m, double roughness_m2pm, double gate);
   // The height of `laser`'s own line at x_m (between two of its joined points); false off it.
   bool line_at(int laser, double x_m, double* h_m) const;
 

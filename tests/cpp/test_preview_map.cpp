@@ -50,7 +50,7 @@ TEST(PreviewMap, ASpikeOfEitherLaserIsTakenOutAsIfNotSeen) {
   for (int spiked : {0, 1}) {
     auto with = [spiked](int laser, int j) { return road(0.07 * j) + (laser == spiked && j == 20 ? 0.03 : 0.0); };
     // Without the spike: the spiked laser's line simply joins samples 19 and 21.
-    auto without = [spiked](int laser, int j) { return road(0.07 * j); };
+    auto without = [](int, int j) { return road(0.07 * j); };
     const PreviewMap a = drive(with, 60, true);
     PreviewMap b(kCell, kSpan, 2);
     for (int i = 0; i < 60; ++i)
