@@ -46,6 +46,9 @@ KalmanEstimator::KalmanEstimator(const SystemConfig& c)
   observe_only_.assign(mounts_.size(), 0);
   for (size_t i = 0; i < mounts_.size(); ++i)
     if (!remeasures_[i]) { front_laser_ = static_cast<int>(i); break; }
+  const LaserMount& fm = mounts_[static_cast<size_t>(front_laser_)];
+  front_range_m_ = fm.mount_height_m / std::cos(fm.beam_angle_rad);
+  unmapped_search_m_ = front + c.vehicle.wheelbase_m + 1.0;
 }
 
 void KalmanEstimator::observe_only(int laser) { observe_only_.at(static_cast<size_t>(laser)) = 1; }
@@ -67,7 +70,7 @@ void KalmanEstimator::restart(int64_t utime) {
   corners_.clear();
   speeds_.clear();
   for (auto& l : lasers_) l.clear();
-  map_.clear();
+  forget_road();
   filter_.restart_body(0.0);
   last_imu_utime_ = last_corner_utime_ = last_speed_utime_ = INT64_MIN;
   std::fill(last_laser_utime_.begin(), last_laser_utime_.end(), INT64_MIN);
@@ -207,10 +210,9 @@ void KalmanEstimator::advance() {
   emit_lasers();
 }
 
-double KalmanEstimator::road_at(double x, double* held) const {
-  double h;
-  if (map_.interpolated_at(x, &h)) { *held = h; return h; }
-  return *held;  // not measured (start-up, dropouts): the last road under that wheel
+void KalmanEstimator::forget_road() {
+  map_.clear();
+  for (KnownRoad& k : known_road_) k.have = false;
 }
 
 bool KalmanEstimator::map_shape(double x, double speed, double* height, double* slope, double* join) const {
@@ -227,30 +229,70 @@ bool KalmanEstimator::map_shape(double x, double speed, double* height, double* 
 }
 
 F::Input KalmanEstimator::input_at(double s, double v, double accel_x) {
-  const double wb = config_.vehicle.wheelbase_m;
   F::Input u;
-  u.road_front_m = road_at(s, &road_front_m_);
-  u.road_rear_m = road_at(s - wb, &road_rear_m_);
-  // The road's rate under each wheel: its slope there times the speed; how well the map knows
-  // the road there: the lasers' noise and its error between laser samples.
-  double hf, sf, jf, hr, sr, jr;
-  if (!map_shape(s, std::abs(v), &hf, &sf, &jf)) { sf = 0.0; jf = 0.0; }
-  if (!map_shape(s - wb, std::abs(v), &hr, &sr, &jr)) { sr = 0.0; jr = 0.0; }
-  u.road_front_rate_mps = sf * v;
-  u.road_rear_rate_mps = sr * v;
-  const double join = std::max(jf, jr), spacing = std::max(map_.spacing_m(), std::abs(v) / config_.sensors.rate_hz);
-  const double sl = config_.sensors.laser_noise_m;
-  u.road_sigma_m = std::sqrt(sl * sl + join * join);
-  // The slope's error: the noise of two samples a spacing apart, and the join's (4 join / spacing).
-  const double slope_sigma = std::sqrt(2.0 * sl * sl + 16.0 * join * join) / spacing;
-  u.road_rate_sigma_mps = slope_sigma * std::abs(v);
-  u.accel_x_mps2 = accel_x;
+  const double x[2] = {s, s - config_.vehicle.wheelbase_m};
+  double hm[2], slope[2], join[2];
+  bool mapped[2];
+  for (int w = 0; w < 2; ++w) mapped[w] = map_shape(x[w], std::abs(v), &hm[w], &slope[w], &join[w]);
+  // The map's error between laser samples (its join): the same road passes under both wheels,
+  // and each is given the larger of the two.
+  double j = 0.0;
+  for (int w = 0; w < 2; ++w)
+    if (mapped[w]) j = std::max(j, join[w]);
+  const double spacing = std::max(map_.spacing_m(), std::abs(v) / config_.sensors.rate_hz);
+  const double sl = config_.sensors.laser_noise_m, r = roughness_m2pm_;
   // The road between laser samples, unknown to the map: a road of roughness r (an ISO 8608 road
-  // with w = 2 is a random walk in distance, r m^2 per metre) strays from the straight join by
-  // a Brownian bridge of variance r spacing / 6, its slope by r / spacing. What it does to the
+  // with w = 2 is a random walk in distance, r m^2 per metre) strays from the straight join by a
+  // Brownian bridge of variance r spacing / 6, its slope by r / spacing. What it does to the
   // wheels the model cannot predict: the wheel accelerometers see it.
-  u.unmapped_road_sigma_m = std::sqrt(roughness_m2pm_ * spacing / 6.0);
-  u.unmapped_road_rate_sigma_mps = std::sqrt(roughness_m2pm_ / spacing) * std::abs(v);
+  const double between_sigma = std::sqrt(r * spacing / 6.0);
+  const double between_rate_sigma = std::sqrt(r / spacing) * std::abs(v);
+  double* height[2] = {&u.road_front_m, &u.road_rear_m};
+  double* rate[2] = {&u.road_front_rate_mps, &u.road_rear_rate_mps};
+  for (int w = 0; w < 2; ++w) {
+    KnownRoad& known = known_road_[static_cast<size_t>(w)];
+    if (!known.have) known = KnownRoad{x[w], 0.0, true, false};  // on the road the heights count from
+    u.unmapped_road_rate_sigma_mps[w] = between_rate_sigma;
+    if (mapped[w]) {
+      *height[w] = hm[w];
+      *rate[w] = slope[w] * v;
+      known = KnownRoad{x[w], hm[w], true, true};
+      // How well the map knows the road there: the lasers' noise and the join. The slope's
+      // error: the noise of two samples a spacing apart, and the join's (4 join / spacing).
+      u.road_sigma_m[w] = std::sqrt(sl * sl + j * j);
+      u.road_rate_sigma_mps[w] = std::sqrt(2.0 * sl * sl + 16.0 * j * j) / spacing * std::abs(v);
+      u.unmapped_road_sigma_m[w] = between_sigma;
+      continue;
+    }
+    // Not mapped (start-up, before the lasers' road reaches the wheel; a laser's dropout): the
+    // road goes from the last known road under this wheel to where the map begins ahead of it,
+    // a Brownian bridge of the road's roughness; with no map ahead, the last known road holds,
+    // its error growing with the distance. From the road the heights count from (a start, a
+    // restart) to the map, the map's own error counts too: the map is the filter's heave and
+    // pitch of a moment ago, and the wheel goes from one reference to the other.
+    const double map_var = known.mapped ? 0.0
+        : filter_.road_height_variance(mounts_[static_cast<size_t>(front_laser_)], front_range_m_);
+    double ahead_x = 0.0, ahead_h = 0.0;
+    bool ahead = false;
+    for (double d = map_.spacing_m(); d <= unmapped_search_m_ && !ahead; d += map_.spacing_m())
+      if (map_.interpolated_at(x[w] + d, &ahead_h)) { ahead = true; ahead_x = x[w] + d; }
+    const double behind = std::max(0.0, x[w] - known.x_m);
+    double var;
+    if (ahead && ahead_x > known.x_m) {
+      const double span = ahead_x - known.x_m, f = std::min(1.0, behind / span);
+      *height[w] = known.h_m + f * (ahead_h - known.h_m);
+      *rate[w] = (ahead_h - known.h_m) / span * v;
+      var = f * f * map_var + r * behind * (1.0 - f);
+    } else {
+      *height[w] = known.h_m;
+      *rate[w] = 0.0;
+      var = map_var + r * behind;
+    }
+    u.road_sigma_m[w] = std::sqrt(sl * sl + var);
+    u.road_rate_sigma_mps[w] = between_rate_sigma;
+    u.unmapped_road_sigma_m[w] = std::sqrt(var + between_sigma * between_sigma);
+  }
+  u.accel_x_mps2 = accel_x;
   return u;
 }
 
@@ -264,8 +306,7 @@ void KalmanEstimator::step(const ImuSample& imu, const CornerAccelSample* corner
       // from where it was, the speed less certain; the road measured before is on the old
       // heave's reference.
       filter_.restart_body(std::min(d * 1e-6, 10.0));
-      map_.clear();
-      road_front_m_ = road_rear_m_ = 0.0;
+      forget_road();
       drop_history();
       gap_utime_ = imu.utime;
     } else {
@@ -303,7 +344,7 @@ void KalmanEstimator::step(const ImuSample& imu, const CornerAccelSample* corner
     // publish NaN.
     filter_.set(x_before, P_before);
     filter_.restart_body(0.0);
-    map_.clear();
+    forget_road();
     gap_utime_ = imu.utime;
     st.chain_start = true;
   }
@@ -465,8 +506,7 @@ void KalmanEstimator::fuse_road(const LaserSample& s) {
   // And the map's own error: the front laser mapped the road from the state of a moment ago,
   // whose heave and pitch were as uncertain as the filter's now (or more). Counted as if
   // independent of the state now, which it is not (see docs/kalman.md, open work 1).
-  const LaserMount& front = mounts_[static_cast<size_t>(front_laser_)];
-  const double map_var = filter_.road_height_variance(front, front.mount_height_m / std::cos(front.beam_angle_rad));
+  const double map_var = filter_.road_height_variance(mounts_[static_cast<size_t>(front_laser_)], front_range_m_);
   const double variance = 2.0 * sl * sl + join * join + typical_roughness_m2pm_ * spacing / 6.0 + map_var;
   if (!filter_.update_road(m, s.distance_m, h0, slope, variance)) return;
   st.roads[static_cast<size_t>(st.num_roads++)] = {s.laser_index, s.distance_m, h0, slope, variance};

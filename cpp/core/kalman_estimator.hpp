@@ -109,7 +109,6 @@ class KalmanEstimator {
   void point_from_state(const LaserMount& m, double range_m, const HalfCarFilter::Vec& x, double speed_var,
                         ProfilePoint* p) const;
   bool state_at(int64_t utime, HalfCarFilter::Vec* x, double* heave_var, double* speed_var) const;
-  double road_at(double x_m, double* held) const;
   // The map's height, slope and join error (between laser samples) at x_m.
   bool map_shape(double x_m, double speed_mps, double* height_m, double* slope, double* join_m) const;
   // The road under both wheels and the x accelerometer at an instant, the front axle at s_m.
@@ -134,7 +133,16 @@ class KalmanEstimator {
   std::unique_ptr<RingBuffer<Pending>> pending_;
   RingBuffer<Step> history_;
   PreviewMap map_;
-  double road_front_m_ = 0.0, road_rear_m_ = 0.0;
+  // Per wheel (front, rear): the last road the map gave under it, from which the road it has not
+  // mapped yet goes on. After a start or restart, the road under the wheel at that instant: the
+  // heights' reference.
+  struct KnownRoad { double x_m = 0.0, h_m = 0.0; bool have = false, mapped = false; };
+  std::array<KnownRoad, 2> known_road_{};
+  // The road is forgotten: the map and each wheel's last known road (a start, a restart of the
+  // body, whose heave is the new reference).
+  void forget_road();
+  double unmapped_search_m_ = 0.0;  // how far ahead of a wheel the map may begin
+  double front_range_m_ = 0.0;      // the front laser's range on a level road at rest
   HalfCarFilter::Input last_input_;
   // The road's roughness (m^2 of height step variance per metre of road), learnt by the lasers.
   double roughness_m2pm_ = 0.0, rough_last_x_m_ = 0.0, rough_last_h_m_ = 0.0;

@@ -157,6 +157,51 @@ TEST(KalmanEstimator, LearnsConstantOffsets) {
   EXPECT_NEAR(ax - kGravityMps2 * x(HalfCarFilter::kTheta), 0.03, 0.005);
 }
 
+TEST(KalmanEstimator, StartingInMotionTheRoadBeforeTheMapKicksNothing) {
+  // At 60 km/h from the first sample, with an x accelerometer offset of 0.1 m/s^2 (twice its
+  // prior's sigma) that the filter first reads as an acceleration: its pitch moment pitches the
+  // model by about a milliradian, so the lasers' first road is off by a millimetre or two. The
+  // wheels roll onto that map from the road under them at the start, which is where the heights
+  // count from and which no laser saw. Taken as known exactly, that road stepped into the map's
+  // under each wheel: the wheel accelerometers' innovations were 20-30 sigmas (outliers, so
+  // the filter crossed the step open loop), and it wound up the gyro's offset. The road there
+  // is unknown to within the map's own error: on this exact drive no inertial innovation is an
+  // outlier, and the pitch stays within the tilt the x offset allows (a tilted world is a null
+  // mode against it: detrended_rms).
+  const SystemConfig c = kalman_config();
+  test::Offsets off;
+  off.accel_x_mps2 = 0.1;
+  off.gyro_radps = -0.0008;
+  const auto d = test::drive(c, test::flat_road(), 16.7, 15.0, off);
+  Estimator est(c);
+  double worst_innovation = 0.0;  // in predicted sigmas
+  ProfilePoint p;
+  int valid = 0;
+  double worst_pitch = 0.0;
+  for (size_t k = 0; k < d.size(); ++k) {
+    est.add_imu(d[k].imu);
+    est.add_corner_accel(d[k].corner);
+    if (d[k].gps) est.add_speed(d[k].speed);
+    for (const LaserSample& l : d[k].lasers) est.add_laser(l, &p);
+    const HalfCarFilter& f = est.kalman()->filter();
+    for (size_t i = 0; i < f.innovations().size(); ++i)
+      if (f.innovation_sigmas()[i] > 0.0)
+        worst_innovation = std::max(worst_innovation, std::abs(f.innovations()[i]) / f.innovation_sigmas()[i]);
+    while (est.next_point(&p))
+      if (p.valid) {
+        ++valid;
+        const auto it = std::lower_bound(d.begin(), d.end(), p.utime,
+                                         [](const test::DriveSample& s, int64_t t) { return s.imu.utime < t; });
+        if (it != d.end()) worst_pitch = std::max(worst_pitch, std::abs(p.body_pitch_rad - it->pitch_rad));
+      }
+  }
+  ASSERT_GT(valid, 5000);
+  std::printf("worst innovation %.1f sigma, worst pitch error %.2f mrad (the x offset allows %.2f)\n",
+              worst_innovation, worst_pitch * 1e3, off.accel_x_mps2 / kGravityMps2 * 1e3);
+  EXPECT_LT(worst_innovation, est.kalman()->filter().gate_sigma());
+  EXPECT_LT(worst_pitch, off.accel_x_mps2 / kGravityMps2);
+}
+
 TEST(HalfCarFilter, ATiltedBeamOnAFlatRoadReadsZeroAtAnyPitch) {
   // The second laser's road measurement: on a flat map, with the body at its true heave and
   // pitch, the laser's reading is what the map says, whatever the pitch: no correction.

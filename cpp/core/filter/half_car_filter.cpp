@@ -188,11 +188,11 @@ void HalfCarFilter::predict(double dt, const Input& u0, const Input& u1) {
   }
   // The road under the wheels is the lasers' measurement, with their noise: its error over the
   // step moves the state by gamma's road columns.
-  if (u1.road_sigma_m > 0.0) {
+  if (u1.road_sigma_m[0] > 0.0 || u1.road_sigma_m[1] > 0.0) {
     // Only the states with dynamics are moved by it.
-    const double sw = u1.road_sigma_m, sdw = u1.road_rate_sigma_mps;
     Eigen::Matrix<double, kMoving, 4> G;
-    for (int k = 0; k < 4; ++k) G.col(k) = road_gamma->col(k).head<kMoving>() * ((k % 2 == 0) ? sw : sdw);
+    for (int k = 0; k < 4; ++k)
+      G.col(k) = road_gamma->col(k).head<kMoving>() * ((k % 2 == 0) ? u1.road_sigma_m[k / 2] : u1.road_rate_sigma_mps[k / 2]);
     P_.topLeftCorner<kMoving, kMoving>().noalias() += G.lazyProduct(G.transpose());
   }
 }
@@ -286,9 +286,11 @@ HalfCarFilter::Used HalfCarFilter::update_inertial(const Input& u, const Inertia
     // cannot resolve does to them through the tyre.
     const Corner wheel[2] = {{m.wheel_front_mps2, kBwf, 1.0, kDzf}, {m.wheel_rear_mps2, kBwr, 1.0, kDzr}};
     const double kt = c_.vehicle.tyre_stiffness_npm, ct = c_.vehicle.tyre_damping_nspm;
-    const double tyre_n2 = std::pow(kt * u.unmapped_road_sigma_m, 2) + std::pow(ct * u.unmapped_road_rate_sigma_mps, 2);
-    const double unmapped[2] = {tyre_n2 / std::pow(c_.vehicle.front_unsprung_mass_kg, 2),
-                                tyre_n2 / std::pow(c_.vehicle.rear_unsprung_mass_kg, 2)};
+    auto tyre_n2 = [&](int w) {
+      return std::pow(kt * u.unmapped_road_sigma_m[w], 2) + std::pow(ct * u.unmapped_road_rate_sigma_mps[w], 2);
+    };
+    const double unmapped[2] = {tyre_n2(0) / std::pow(c_.vehicle.front_unsprung_mass_kg, 2),
+                                tyre_n2(1) / std::pow(c_.vehicle.rear_unsprung_mass_kg, 2)};
     int wi = 0;
     for (const Corner& k : wheel) {
       const double r_unmapped = unmapped[wi++];

@@ -55,12 +55,13 @@ class HalfCarFilter {
   struct Input {
     double road_front_m = 0.0, road_front_rate_mps = 0.0;
     double road_rear_m = 0.0, road_rear_rate_mps = 0.0;
-    double road_sigma_m = 0.0;      // 1-sigma error of the road heights under the wheels
-    double road_rate_sigma_mps = 0.0;  // and of their rates
+    // 1-sigma error of the road heights under the wheels (front, rear) and of their rates.
+    double road_sigma_m[2] = {0.0, 0.0};
+    double road_rate_sigma_mps[2] = {0.0, 0.0};
     double accel_x_mps2 = 0.0;      // x accelerometer (specific force along body x)
     // The road the map cannot resolve (between laser samples), 1 sigma: it moves the wheels in
     // ways the model cannot predict, and so adds to their accelerometers' noise.
-    double unmapped_road_sigma_m = 0.0, unmapped_road_rate_sigma_mps = 0.0;
+    double unmapped_road_sigma_m[2] = {0.0, 0.0}, unmapped_road_rate_sigma_mps[2] = {0.0, 0.0};
   };
   // The inertial readings of one instant.
   struct Inertial {
