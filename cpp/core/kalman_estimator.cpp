@@ -373,7 +373,17 @@ bool KalmanEstimator::fuse_speed(const SpeedSample& s) {
   // standing.
   at.speed_mps = s.speed_mps < config_.estimator.gps_speed_sigma_mps ? 0.0 : s.speed_mps;
   at.speed_dt_s = (s.utime - at.utime) * 1e-6;
-  filter_.update_speed(at.speed_mps, at.speed_dt_s, at.u);
+  if (filter_.update_speed(at.speed_mps, at.speed_dt_s, at.u) || last_speed_fused_utime_ == INT64_MIN) {
+    last_speed_fused_utime_ = s.utime;
+  } else if (s.utime - last_speed_fused_utime_ > kSpeedResetUs) {
+    // A 5-sigma gate rejects a good GPS sample by chance once in 1.7 million: a second of them
+    // rejected means the filter's speed has gone wrong (a model the car is not, an offset it
+    // took for an acceleration), not the receiver. As PX4's EKF2 does, the speed is reset to
+    // the GPS.
+    filter_.reset_speed(at.speed_mps);
+    last_speed_fused_utime_ = s.utime;
+    ++speed_resets_;
+  }
   at.x = filter_.x();
   at.P = filter_.P();
   // Forward again through the stored inputs.

@@ -4,6 +4,7 @@ the filter's Rauch-Tung-Striebel smoother: one point per laser sample as causall
 that use the later GPS samples."""
 
 import subprocess
+from pathlib import Path
 
 import numpy as np
 
@@ -66,3 +67,30 @@ def test_offline_lag_is_checked_in_one_line(bin_dir, sim_log, tmp_path):
     assert r.returncode == 2
     assert len(r.stderr.strip().splitlines()) == 1 and "--offline-lag-s" in r.stderr
     assert not out.exists()
+
+
+def test_a_car_unlike_its_config_brakes_to_a_standstill_and_stands(bin_dir, sim_log, tmp_path):
+    # The plant's CG is 10 % higher than the config's: braking at 3 m/s^2 pitches it more than the
+    # filter's model, which takes part of it for the gyro's and the x accelerometer's offsets.
+    # Standing, the wrong x offset drove the speed backwards at 1.5 m/s with every GPS sample
+    # (a magnitude near zero) rejected by its gate. After a second of rejected samples the speed
+    # is reset to the GPS: standing, the distance holds.
+    from roadprofile.config import default_config_path
+    plant = tmp_path / "cg_high.yaml"
+    text = Path(default_config_path()).read_text()
+    assert "cg_height_m: 0.55 " in text
+    plant.write_text(text.replace("cg_height_m: 0.55 ", "cg_height_m: 0.605", 1))
+    log = sim_log("brake_cg_high", "--config", str(plant), "--road", "bump", "--speed-kph", "40", "--brake-mps2", "3",
+                  "--brake-at-s", "1.5", "--duration-s", "9", "--seed", "1")
+    out = tmp_path / "e.lcmlog"
+    r = subprocess.run([str(bin_dir / "roadprofile-estimator"), "--quiet", "--mode", "kalman", "--replay", str(log),
+                        "--output", str(out)], capture_output=True, text=True, env=lcm_env())
+    assert r.returncode == 0, r.stderr
+    prof = [m for m in read_log(str(out), {"ROAD_PROFILE"}).channel("ROAD_PROFILE") if m.sensor_id == "LASER_1"]
+    t = np.array([m.utime for m in prof]) * 1e-6
+    x = np.array([m.distance_m for m in prof])
+    # 40 km/h braking at 3 m/s^2 from 1.5 s stands from 5.2 s: the last 3 s stand.
+    standing = t > t[-1] - 3.0
+    assert standing.sum() > 500
+    moved = x[standing].max() - x[standing].min()
+    assert moved < 0.1, f"the distance moved {moved:.2f} m while standing"

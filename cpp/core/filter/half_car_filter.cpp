@@ -106,9 +106,7 @@ void HalfCarFilter::reset() {
   restart_body(0.0);
   // The speed is unknown until the first GPS sample; the distance counts from here.
   P_(kV, kV) = 30.0 * 30.0;
-  // The x offset: the narrow prior widened by the chance of an IMU mounted off in pitch.
-  P_(kBx, kBx) = e.accel_bias_sigma_mps2 * e.accel_bias_sigma_mps2 +
-                 e.accel_bias_outlier_probability * e.accel_bias_outlier_sigma_mps2 * e.accel_bias_outlier_sigma_mps2;
+  P_(kBx, kBx) = x_offset_prior_var();
   P_(kBg, kBg) = sp.gyro_bias_sigma_radps * sp.gyro_bias_sigma_radps;
   const double ba = sp.accel_bias_sigma_mps2 * sp.accel_bias_sigma_mps2;
   P_(kBz, kBz) = ba;
@@ -128,6 +126,23 @@ void HalfCarFilter::restart_body(double unseen_s) {
   P_(kDtheta, kDtheta) = 0.01 * 0.01;
   // Unseen time: the speed may have changed by up to 3 m/s^2 over it.
   P_(kV, kV) += std::pow(3.0 * unseen_s, 2);
+}
+
+void HalfCarFilter::reset_speed(double speed_mps) {
+  x_(kV) = speed_mps;
+  for (int i : {kV, kBx}) {
+    P_.row(i).setZero();
+    P_.col(i).setZero();
+  }
+  P_(kV, kV) = r_speed_;
+  P_(kBx, kBx) = x_offset_prior_var();
+}
+
+double HalfCarFilter::x_offset_prior_var() const {
+  // The narrow prior widened by the chance of an IMU mounted off in pitch.
+  const EstimatorParams& e = c_.estimator;
+  return e.accel_bias_sigma_mps2 * e.accel_bias_sigma_mps2 +
+         e.accel_bias_outlier_probability * e.accel_bias_outlier_sigma_mps2 * e.accel_bias_outlier_sigma_mps2;
 }
 
 Eigen::Matrix<double, HalfCarFilter::kInputs, 1> HalfCarFilter::input_vector(const Input& u) const {

@@ -84,6 +84,10 @@ class HalfCarFilter {
   // The body's state is lost (an inertial gap): its states restart from their initial
   // covariance; speed, distance and the sensors' offsets are kept, the speed less certain.
   void restart_body(double unseen_s);
+  // The GPS has been an outlier for too long to be the receiver's fault: the speed is the GPS
+  // sample's (its variance the receiver's, uncorrelated with the rest), and the x offset, which
+  // carried the speed away, is unknown again (its prior).
+  void reset_speed(double speed_mps);
 
   void predict(double dt_s, const Input& u0, const Input& u1);
   Used update_inertial(const Input& u, const Inertial& m);
@@ -117,6 +121,7 @@ class HalfCarFilter {
 
  private:
   bool scalar_update(const Row& H, double innovation, double variance);
+  double x_offset_prior_var() const;
   void footprint_sensitivity(const LaserMount& m, double range_m, double* dh_dtheta, double* dx_dtheta) const;
   void symmetric();
   Eigen::Matrix<double, kInputs, 1> input_vector(const Input& u) const;
