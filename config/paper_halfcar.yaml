@@ -18,6 +18,7 @@ vehicle:
   cg_to_front_axle_m: 1.021               # l_f
   pitch_inertia_kgm2: 900.0               # I_y
   cg_height_m: 0.55                       # height of the CG above the road (pitch moment lever)
+  cg_height_sigma_m: 0.05                 # how well that is known, 1 sigma (load and fuel move it)
 
 lasers:
   - sensor_id: LASER_1

@@ -129,6 +129,7 @@ void read_vehicle(MapReader r, VehicleParams* v) {
   r.read("cg_to_front_axle_m", &v->cg_to_front_axle_m);
   r.read("pitch_inertia_kgm2", &v->pitch_inertia_kgm2);
   r.read("cg_height_m", &v->cg_height_m);
+  r.read("cg_height_sigma_m", &v->cg_height_sigma_m);
   r.finish();
 }
 
@@ -263,7 +264,8 @@ std::string to_yaml(const SystemConfig& c, const std::string& extra_comment) {
     << "  wheelbase_m: " << v.wheelbase_m << "\n"
     << "  cg_to_front_axle_m: " << v.cg_to_front_axle_m << "\n"
     << "  pitch_inertia_kgm2: " << v.pitch_inertia_kgm2 << "\n"
-    << "  cg_height_m: " << v.cg_height_m << "\n";
+    << "  cg_height_m: " << v.cg_height_m << "\n"
+    << "  cg_height_sigma_m: " << v.cg_height_sigma_m << "\n";
   o << "lasers:\n";
   for (const LaserParams& l : c.lasers) {
     o << "  - sensor_id: " << l.sensor_id << "\n"

@@ -83,6 +83,7 @@ std::string validate(const SystemConfig& c) {
   if (v.cg_to_front_axle_m >= v.wheelbase_m)
     return "vehicle.cg_to_front_axle_m must be smaller than vehicle.wheelbase_m";
   if (!(v.tyre_damping_nspm >= 0.0)) return "vehicle.tyre_damping_nspm must be >= 0";
+  if (!(v.cg_height_sigma_m >= 0.0)) return "vehicle.cg_height_sigma_m must be >= 0 (0: the CG height is known exactly)";
   if (c.sensors.speed_latency_s < 0.0) return "sensors.speed_latency_s must be >= 0";
   if (!(c.estimator.accel_bias_outlier_probability >= 0.0 && c.estimator.accel_bias_outlier_probability < 1.0))
     return "estimator.accel_bias_outlier_probability must be in [0, 1) (0: no wide component)";

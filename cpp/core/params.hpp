@@ -22,6 +22,9 @@ struct VehicleParams {
   double cg_to_front_axle_m = 1.021;
   double pitch_inertia_kgm2 = 900.0;
   double cg_height_m = 0.55;
+  // How well that height is known, 1 sigma (load and fuel move it): the Kalman filter learns the
+  // pitch moment of braking within it.
+  double cg_height_sigma_m = 0.05;
 
   double cg_to_rear_axle_m() const { return wheelbase_m - cg_to_front_axle_m; }
   // Quasi-static pitch stiffness of the suspension springs about the CG (N m/rad).

@@ -32,6 +32,11 @@ VehicleParams vehicle_from_dict(const py::dict& d) {
       {"cg_height_m", &v.cg_height_m},
   };
   size_t used = 0;
+  // What the estimator knows of the car, not the car: the plant takes it when it is there.
+  if (d.contains("cg_height_sigma_m")) {
+    v.cg_height_sigma_m = d["cg_height_sigma_m"].cast<double>();
+    ++used;
+  }
   for (auto& [key, ptr] : fields) {
     if (!d.contains(key)) throw std::invalid_argument(std::string("vehicle key '") + key + "' is missing");
     *ptr = d[key].cast<double>();

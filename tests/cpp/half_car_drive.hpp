@@ -40,8 +40,14 @@ inline Road sine_road(double a, double l, double x0) {
           [=](double x) { return x < x0 ? 0.0 : a * k * std::sin(k * (x - x0)); }};
 }
 
+// A constant deceleration from an instant on, to a standstill.
+struct Braking {
+  double from_s = 1e9, decel_mps2 = 0.0;
+};
+
 inline std::vector<DriveSample> drive(const SystemConfig& c, const Road& road, double speed_mps, double seconds,
-                                      const Offsets& off = {}, double gps_sigma_mps = 0.0, unsigned seed = 1) {
+                                      const Offsets& off = {}, double gps_sigma_mps = 0.0, unsigned seed = 1,
+                                      const Braking& brake = {}) {
   const VehicleParams& v = c.vehicle;
   const int decimation = 10;
   const double period = 1.0 / c.sensors.rate_hz, h = period / decimation;
@@ -52,22 +58,32 @@ inline std::vector<DriveSample> drive(const SystemConfig& c, const Road& road, d
   std::normal_distribution<double> gps_noise(0.0, gps_sigma_mps);
   const int64_t t0 = 1'000'000;
   const int64_t gps_every = static_cast<int64_t>(std::llround(c.sensors.rate_hz / c.sensors.speed_rate_hz));
+  const double stop_s = brake.decel_mps2 > 0.0 ? speed_mps / brake.decel_mps2 : 1e18;
+  auto braking_s = [&](double t) { return std::min(std::max(0.0, t - brake.from_s), stop_s); };
+  auto speed_at = [&](double t) { return speed_mps - brake.decel_mps2 * braking_s(t); };
+  auto accel_at = [&](double t) { return t > brake.from_s && braking_s(t) < stop_s ? -brake.decel_mps2 : 0.0; };
+  auto distance_at = [&](double t) {
+    const double tb = braking_s(t);
+    return speed_mps * std::min(t, brake.from_s) + speed_mps * tb - 0.5 * brake.decel_mps2 * tb * tb;
+  };
   auto input = [&](double t) {
-    const double s = speed_mps * t;
+    const double s = distance_at(t), sv = speed_at(t);
     plant::Input u;
-    u << road.height(s), road.slope(s) * speed_mps, road.height(s - wb), road.slope(s - wb) * speed_mps, 0.0, 1.0;
+    // The pitch moment of the deceleration: braking pitches the nose down.
+    u << road.height(s), road.slope(s) * sv, road.height(s - wb), road.slope(s - wb) * sv,
+        -v.body_mass_kg * v.cg_height_m * accel_at(t), 1.0;
     return u;
   };
   std::vector<DriveSample> out;
   const int n = static_cast<int>(seconds * c.sensors.rate_hz);
   plant::Input u0 = input(0.0);
   for (int k = 0; k < n; ++k) {
-    const double t = k * period, s = speed_mps * t;
+    const double t = k * period, s = distance_at(t);
     const plant::ContactMode mode = dyn.contact_mode(x, u0);
     const plant::State dx = dyn.derivative(x, u0, mode);
     DriveSample d;
     const double th = x(1), ct = std::cos(th), st = std::sin(th);
-    const double fx = -(dx(4) + g) * st, fz = (dx(4) + g) * ct;
+    const double fx = accel_at(t) * ct - (dx(4) + g) * st, fz = (dx(4) + g) * ct + accel_at(t) * st;
     d.imu.utime = t0 + static_cast<int64_t>(k) * static_cast<int64_t>(std::llround(period * 1e6));
     d.imu.accel_mps2 = {fx + off.accel_x_mps2, 0.0, fz + off.accel_z_mps2};
     d.imu.gyro_radps = {0.0, x(5) + off.gyro_radps, 0.0};
@@ -95,7 +111,7 @@ inline std::vector<DriveSample> drive(const SystemConfig& c, const Road& road, d
     }
     if (k % gps_every == 0) {
       d.gps = true;
-      d.speed = {d.imu.utime, std::max(0.0, speed_mps + gps_noise(rng)), true};
+      d.speed = {d.imu.utime, std::max(0.0, speed_at(t) + gps_noise(rng)), true};
     }
     out.push_back(d);
     for (int j = 0; j < decimation; ++j) {

@@ -202,6 +202,50 @@ TEST(KalmanEstimator, StartingInMotionTheRoadBeforeTheMapKicksNothing) {
   EXPECT_LT(worst_pitch, off.accel_x_mps2 / kGravityMps2);
 }
 
+TEST(KalmanEstimator, LearnsThePitchMomentOfACarHeavierOnItsNose) {
+  // The plant's CG is 10 % higher than the config's: braking at 3 m/s^2 from 15 m/s pitches it
+  // 10 % more than the filter's model (1.6 mrad more nose-down, on a flat road with exact
+  // sensors). The pitch moment's relative error k is learnt while braking (truth: 0.1), and
+  // with it the pitch; at a steady speed it is held (its Jacobian is then the offsets' errors).
+  const SystemConfig c = kalman_config();
+  SystemConfig plant = c;
+  plant.vehicle.cg_height_m *= 1.1;
+  test::Braking brake;
+  brake.from_s = 3.0;
+  brake.decel_mps2 = 3.0;
+  const auto d = test::drive(plant, test::flat_road(), 15.0, 7.0, {}, 0.0, 1, brake);
+  Estimator est(c);
+  const auto pts = run_in_order(&est, d);
+  const HalfCarFilter& f = est.kalman()->filter();
+  double worst = 0.0, extra = 0.0;
+  int n = 0;
+  for (const Point& p : pts)
+    if (p.p.valid && p.p.utime > d.front().imu.utime + 4'000'000) {
+      ++n;
+      worst = std::max(worst, std::abs(p.p.body_pitch_rad - p.pitch_rad));
+      extra = std::max(extra, std::abs(p.pitch_rad) * 0.1 / 1.1);
+    }
+  ASSERT_GT(n, 200);
+  std::printf("k %.4f +- %.4f; worst pitch error while braking %.3f mrad (the model's error %.2f)\n",
+              f.x()(HalfCarFilter::kKm), f.sigma(HalfCarFilter::kKm), worst * 1e3, extra * 1e3);
+  EXPECT_NEAR(f.x()(HalfCarFilter::kKm), 0.1, 0.01);
+  EXPECT_LT(worst, 0.1 * extra);
+}
+
+TEST(KalmanEstimator, HoldsThePitchMomentAtASteadySpeed) {
+  // At a steady speed the moment's error is not excited: k keeps its prior.
+  const SystemConfig c = kalman_config();
+  test::Offsets off;
+  off.accel_x_mps2 = 0.03;
+  off.gyro_radps = 0.001;
+  const auto d = test::drive(c, test::flat_road(), 15.0, 10.0, off);
+  Estimator est(c);
+  run_in_order(&est, d);
+  const HalfCarFilter& f = est.kalman()->filter();
+  EXPECT_EQ(f.x()(HalfCarFilter::kKm), 0.0);
+  EXPECT_NEAR(f.sigma(HalfCarFilter::kKm), c.vehicle.cg_height_sigma_m / c.vehicle.cg_height_m, 1e-12);
+}
+
 TEST(HalfCarFilter, ATiltedBeamOnAFlatRoadReadsZeroAtAnyPitch) {
   // The second laser's road measurement: on a flat map, with the body at its true heave and
   // pitch, the laser's reading is what the map says, whatever the pitch: no correction.

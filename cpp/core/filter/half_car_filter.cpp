@@ -25,6 +25,7 @@ HalfCarFilter::HalfCarFilter(const SystemConfig& c) : c_(c), model_(c.vehicle) {
     A.block<8, 8>(0, 0) = a;
     B.block<8, 4>(0, 0) = b.block<8, 4>(0, 0);
     B.block<8, 1>(0, 5) = b.col(HalfCarModel::kConstant);
+    B.block<8, 1>(0, 6) = b.col(HalfCarModel::kPitchMoment);  // M_k, in N m
     // The pitch moment of the longitudinal acceleration: M_x = -M h a_x, a_x = f_x - b_x + g theta.
     const Eigen::Matrix<double, 8, 1> bm = b.col(HalfCarModel::kPitchMoment) * (-v.body_mass_kg * v.cg_height_m);
     B.block<8, 1>(0, 4) += bm;
@@ -111,6 +112,11 @@ void HalfCarFilter::reset() {
   const double ba = sp.accel_bias_sigma_mps2 * sp.accel_bias_sigma_mps2;
   P_(kBz, kBz) = ba;
   for (int i : {kBcf, kBcr, kBwf, kBwr}) P_(i, i) = ba / 2.0;
+  // The pitch moment's relative error: how well the CG height is known (the mass the suspension
+  // carries is known better).
+  const double k_sigma = c_.vehicle.cg_height_sigma_m / c_.vehicle.cg_height_m;
+  P_(kKm, kKm) = k_sigma * k_sigma;
+  moment_inhibited_ = true;  // until a step has seen a firm acceleration
 }
 
 void HalfCarFilter::restart_body(double unseen_s) {
@@ -147,8 +153,39 @@ double HalfCarFilter::x_offset_prior_var() const {
 
 Eigen::Matrix<double, HalfCarFilter::kInputs, 1> HalfCarFilter::input_vector(const Input& u) const {
   Eigen::Matrix<double, kInputs, 1> v;
-  v << u.road_front_m, u.road_front_rate_mps, u.road_rear_m, u.road_rear_rate_mps, u.accel_x_mps2, 1.0;
+  v << u.road_front_m, u.road_front_rate_mps, u.road_rear_m, u.road_rear_rate_mps, u.accel_x_mps2, 1.0,
+      moment_per_k(u) * x_(kKm);
   return v;
+}
+
+double HalfCarFilter::moment_per_k(const Input& u) const {
+  // -M h a_x, a_x = f_x - b_x + g theta (row kV of the model, the same in every contact mode).
+  const double ax = A_[0].row(kV).dot(x_) + u.accel_x_mps2;
+  return -c_.vehicle.body_mass_kg * c_.vehicle.cg_height_m * ax;
+}
+
+HalfCarFilter::Row HalfCarFilter::acceleration_jacobian(int row, const Input& u) const {
+  Row r = A_[mode_].row(row);
+  if (!moment_inhibited_) r(kKm) += B_[mode_](row, 6) * moment_per_k(u);
+  return r;
+}
+
+void HalfCarFilter::inhibit_moment(bool inhibit) {
+  // Held, k keeps its estimate and its variance, uncorrelated with the rest: its column is left
+  // out of the step and of the measurements, so nothing moves it and it moves nothing.
+  moment_inhibited_ = inhibit;
+  if (!inhibit) return;
+  const double var = P_(kKm, kKm);
+  P_.row(kKm).setZero();
+  P_.col(kKm).setZero();
+  P_(kKm, kKm) = var;
+}
+
+void HalfCarFilter::with_moment_column(const Discrete& d, double m0, double m1, Mat* phi) const {
+  *phi = d.phi;
+  if (moment_inhibited_) return;
+  phi->col(kKm) = d.gamma0.col(6) * m0 + d.gamma1.col(6) * (m1 - m0);
+  (*phi)(kKm, kKm) = 1.0;
 }
 
 int HalfCarFilter::contact_mode(const Vec& x, const Input& u) const {
@@ -175,14 +212,18 @@ const HalfCarFilter::Discrete& HalfCarFilter::discrete(double dt, int mode, int 
 
 void HalfCarFilter::predict(double dt, const Input& u0, const Input& u1) {
   const Eigen::Matrix<double, kInputs, 1> v0 = input_vector(u0), v1 = input_vector(u1);
+  const double m0 = moment_per_k(u0), m1 = moment_per_k(u1);
+  inhibit_moment(std::abs(m1) < kMinLearningAccelMps2 * c_.vehicle.body_mass_kg * c_.vehicle.cg_height_m);
   const Vec x0 = x_;
+  Mat phi;
   mode_ = contact_mode(x0, u0);
   const Discrete* d = &discrete(dt, mode_, 1);
   x_ = d->phi * x0 + d->gamma0 * v0 + d->gamma1 * (v1 - v0);
   const InputMatrix* road_gamma = &d->gamma0;
   if (contact_mode(x_, u1) == mode_) {
-    propagate_covariance(d->phi, d->q);
-    transition_ = d->phi.topLeftCorner<kMoving, kMoving>();
+    with_moment_column(*d, m0, m1, &phi);
+    propagate_covariance(phi, d->q);
+    transition_ = phi.topLeftCorner<kMoving, kMoving>();
   } else {
     // A tyre leaves or meets the road within the step: sub-steps, each in its own mode (the
     // plant's discretisation, coarser).
@@ -196,8 +237,10 @@ void HalfCarFilter::predict(double dt, const Input& u0, const Input& u1) {
       mode_ = contact_mode(x_, uk);
       const Discrete& ds = discrete(dt, mode_, kSubsteps);
       x_ = ds.phi * x_ + ds.gamma0 * a + ds.gamma1 * w;
-      propagate_covariance(ds.phi, ds.q);
-      transition_ = ds.phi.topLeftCorner<kMoving, kMoving>() * transition_;
+      const double mk = m0 + (m1 - m0) * k / kSubsteps, mw = (m1 - m0) / kSubsteps;
+      with_moment_column(ds, mk, mk + mw, &phi);
+      propagate_covariance(phi, ds.q);
+      transition_ = phi.topLeftCorner<kMoving, kMoving>() * transition_;
     }
     mode_ = contact_mode(x_, u1);
   }
@@ -293,7 +336,7 @@ HalfCarFilter::Used HalfCarFilter::update_inertial(const Input& u, const Inertia
     for (const Corner& k : body) {
       Row H;
       const double h = specific_force_z(&H) + k.lever * acceleration(k.accel_row, u) + x_(k.bias);
-      H += k.lever * A_[mode_].row(k.accel_row);
+      H += k.lever * acceleration_jacobian(k.accel_row, u);
       H(k.bias) += 1.0;
       take(scalar_update(H, k.reading - h, r_accel_pair_));
     }
@@ -309,7 +352,7 @@ HalfCarFilter::Used HalfCarFilter::update_inertial(const Input& u, const Inertia
     int wi = 0;
     for (const Corner& k : wheel) {
       const double r_unmapped = unmapped[wi++];
-      Row H = A_[mode_].row(k.accel_row);
+      Row H = acceleration_jacobian(k.accel_row, u);
       H(k.bias) += 1.0;
       const double h = acceleration(k.accel_row, u) + g + x_(k.bias);
       take(scalar_update(H, k.reading - h, r_accel_pair_ + r_unmapped));

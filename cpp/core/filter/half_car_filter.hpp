@@ -1,16 +1,18 @@
 // One Kalman filter for the whole car: the half-car model (core/model) with the longitudinal
 // motion and the sensors' offsets in the same state.
 //
-// State (17): the half-car's [z, theta, z_wf, z_wr, dz, dtheta, dz_wf, dz_wr], the speed v and
-// the distance s of the front axle along the path, the x accelerometer's offset b_x, the pitch
-// gyro's bias b_g, the IMU z accelerometer's offset b_z and the offsets of the corner
-// accelerometers' front and rear pair means (body b_cf, b_cr; wheel b_wf, b_wr).
+// State (18): the half-car's [z, theta, z_wf, z_wr, dz, dtheta, dz_wf, dz_wr], the speed v and
+// the distance s of the front axle along the path, the x accelerometer's offset b_x, the relative
+// error k of the pitch moment of a longitudinal acceleration (the car's CG height and load are
+// never the config's), the pitch gyro's bias b_g, the IMU z accelerometer's offset b_z and the
+// offsets of the corner accelerometers' front and rear pair means (body b_cf, b_cr; wheel b_wf,
+// b_wr).
 //
 // Process: the half-car driven by the road under each wheel (from the road map the lasers made)
 // and by the pitch moment of the longitudinal acceleration, which comes from the x accelerometer
 // as in a strapdown navigator:
 //   a_x = f_x - b_x + g theta   (f_x = a_x cos(theta) - (g + ddz) sin(theta), small angles)
-//   dv/dt = a_x,  ds/dt = v,  M_x = -M h_cg a_x,  offsets: random walks.
+//   dv/dt = a_x,  ds/dt = v,  M_x = -M h_cg a_x (1 + k),  offsets: random walks, k constant.
 // So the x accelerometer sees the pitch through gravity, and the GPS speed, which measures the
 // integral of a_x, makes the pitch absolute at low frequencies.
 // Measurements (each with its own model, noise from the sensor's datasheet figures):
@@ -41,12 +43,12 @@ namespace roadprofile {
 
 class HalfCarFilter {
  public:
-  static constexpr int N = 17;
-  static constexpr int kInputs = 6;
+  static constexpr int N = 18;
+  static constexpr int kInputs = 7;
   using Vec = Eigen::Matrix<double, N, 1>;
   using Mat = Eigen::Matrix<double, N, N>;
   using Row = Eigen::Matrix<double, 1, N>;
-  enum State { kZ = 0, kTheta, kZf, kZr, kDz, kDtheta, kDzf, kDzr, kV, kS, kBx, kBg, kBz, kBcf, kBcr, kBwf, kBwr };
+  enum State { kZ = 0, kTheta, kZf, kZr, kDz, kDtheta, kDzf, kDzr, kV, kS, kBx, kKm, kBg, kBz, kBcf, kBcr, kBwf, kBwr };
   static constexpr int kMoving = kBg;  // the states with dynamics; the offsets after them hold
   using MovingMat = Eigen::Matrix<double, kMoving, kMoving>;
 
@@ -124,7 +126,7 @@ class HalfCarFilter {
   double x_offset_prior_var() const;
   void footprint_sensitivity(const LaserMount& m, double range_m, double* dh_dtheta, double* dx_dtheta) const;
   void symmetric();
-  Eigen::Matrix<double, kInputs, 1> input_vector(const Input& u) const;
+  Eigen::Matrix<double, kInputs, 1> input_vector(const Input& u) const;  // at the current state
   int contact_mode(const Vec& x, const Input& u) const;
 
   SystemConfig c_;
@@ -132,12 +134,26 @@ class HalfCarFilter {
   using InputMatrix = Eigen::Matrix<double, N, kInputs>;
   // Continuous-time model per contact mode (index: 1 front airborne + 2 rear airborne).
   std::array<Mat, 4> A_;
-  std::array<InputMatrix, 4> B_;       // inputs [w_f, dw_f, w_r, dw_r, f_x, 1]
+  std::array<InputMatrix, 4> B_;       // inputs [w_f, dw_f, w_r, dw_r, f_x, 1, M_k]
+  // M_k = -M h a_x k: the pitch moment the config's car does not have. Its Jacobian in k is the
+  // model's response to -M h a_x (N m): linear in the state but for this product.
+  double moment_per_k(const Input& u) const;
+  // k is learnt only while the car brakes or accelerates at least this firmly. At a steady speed
+  // its Jacobian, -M h a_x, is the x offset's and the pitch's small errors, not a load transfer:
+  // k would take up what they leave (as PX4's EKF2 inhibits an accelerometer bias whose axis is
+  // not excited).
+  static constexpr double kMinLearningAccelMps2 = 1.0;
+  void inhibit_moment(bool inhibit);
+  bool moment_inhibited_ = false;
+  // Row `row` of the model's accelerations' Jacobian, with its k column.
+  Row acceleration_jacobian(int row, const Input& u) const;
   Mat Qc_;                             // continuous process noise (sensors, model)
   int mode_ = 0;                       // the contact mode of the last step
   // Discretisation at the nominal step per mode, and the last other step asked for.
   double nominal_dt_s_;
   struct Discrete { Mat phi, q; InputMatrix gamma0, gamma1; };
+  // A step's transition with its k column: the state's response to the step's -M h a_x.
+  void with_moment_column(const Discrete& d, double m0, double m1, Mat* phi) const;
   static constexpr int kSubsteps = 10;  // when a tyre's contact changes within a step
   std::array<Discrete, 4> nominal_, nominal_sub_;
   struct Cache { double dt_s = -1.0; Discrete d; };
