@@ -382,7 +382,6 @@ bool KalmanEstimator::fuse_speed(const SpeedSample& s) {
     // the GPS.
     filter_.reset_speed(at.speed_mps);
     last_speed_fused_utime_ = s.utime;
-    ++speed_resets_;
   }
   at.x = filter_.x();
   at.P = filter_.P();

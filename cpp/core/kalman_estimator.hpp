@@ -62,8 +62,6 @@ class KalmanEstimator {
   bool speed_known() const { return have_speed_; }
   bool body_state_at(int64_t utime, BodyState* out) const;
   const HalfCarFilter& filter() const { return filter_; }
-  // How often the speed was reset to the GPS after a second of its samples rejected.
-  int speed_resets() const { return speed_resets_; }
 
  private:
   struct Step {
@@ -167,7 +165,6 @@ class KalmanEstimator {
   int64_t last_gps_utime_ = INT64_MIN;
   int64_t last_speed_fused_utime_ = INT64_MIN;  // the last GPS sample the filter took
   static constexpr int64_t kSpeedResetUs = 1'000'000;
-  int speed_resets_ = 0;
   int64_t newest_utime_ = INT64_MIN;
   int64_t clock_reset_utime_ = INT64_MIN;
   int64_t gap_utime_ = INT64_MIN;
