@@ -228,6 +228,14 @@ bool KalmanEstimator::map_shape(double x, double speed, double* height, double* 
   return true;
 }
 
+double KalmanEstimator::sample_spacing_m(double speed) const {
+  return std::max(map_.spacing_m(), std::abs(speed) / config_.sensors.rate_hz);
+}
+
+double KalmanEstimator::map_own_variance() const {
+  return filter_.road_height_variance(mounts_[static_cast<size_t>(front_laser_)], front_range_m_);
+}
+
 F::Input KalmanEstimator::input_at(double s, double v, double accel_x) {
   F::Input u;
   const double x[2] = {s, s - config_.vehicle.wheelbase_m};
@@ -239,7 +247,7 @@ F::Input KalmanEstimator::input_at(double s, double v, double accel_x) {
   double j = 0.0;
   for (int w = 0; w < 2; ++w)
     if (mapped[w]) j = std::max(j, join[w]);
-  const double spacing = std::max(map_.spacing_m(), std::abs(v) / config_.sensors.rate_hz);
+  const double spacing = sample_spacing_m(v);
   const double sl = config_.sensors.laser_noise_m, r = roughness_m2pm_;
   // The road between laser samples, unknown to the map: a road of roughness r (an ISO 8608 road
   // with w = 2 is a random walk in distance, r m^2 per metre) strays from the straight join by a
@@ -270,12 +278,18 @@ F::Input KalmanEstimator::input_at(double s, double v, double accel_x) {
     // its error growing with the distance. From the road the heights count from (a start, a
     // restart) to the map, the map's own error counts too: the map is the filter's heave and
     // pitch of a moment ago, and the wheel goes from one reference to the other.
-    const double map_var = known.mapped ? 0.0
-        : filter_.road_height_variance(mounts_[static_cast<size_t>(front_laser_)], front_range_m_);
-    double ahead_x = 0.0, ahead_h = 0.0;
+    const double map_var = known.mapped ? 0.0 : map_own_variance();
+    // Where the map begins ahead: probed a cell apart, within the span written since the road
+    // was last forgotten (nothing outside it is mapped: standing at the start, none is).
+    double ahead_x = 0.0, ahead_h = 0.0, from_m, to_m;
     bool ahead = false;
-    for (double d = map_.spacing_m(); d <= unmapped_search_m_ && !ahead; d += map_.spacing_m())
-      if (map_.interpolated_at(x[w] + d, &ahead_h)) { ahead = true; ahead_x = x[w] + d; }
+    if (map_.written_span(&from_m, &to_m)) {
+      const double c = map_.spacing_m();
+      const double first = c * std::max(1.0, std::floor((from_m - c - x[w]) / c));
+      const double last = std::min(unmapped_search_m_, to_m + c - x[w]);
+      for (double d = first; d <= last && !ahead; d += c)
+        if (map_.interpolated_at(x[w] + d, &ahead_h)) { ahead = true; ahead_x = x[w] + d; }
+    }
     const double behind = std::max(0.0, x[w] - known.x_m);
     double var;
     if (ahead && ahead_x > known.x_m) {
@@ -511,12 +525,10 @@ void KalmanEstimator::fuse_road(const LaserSample& s) {
   // roughness r strays from the straight join by a Brownian bridge of variance r spacing / 6 on
   // average. The typical roughness, not the mean: a sharp feature, which the join's curvature
   // term already covers, does not weaken the measurement around it.
-  const double spacing = std::max(map_.spacing_m(), std::abs(x(F::kV)) / config_.sensors.rate_hz);
-  // And the map's own error: the front laser mapped the road from the state of a moment ago,
-  // whose heave and pitch were as uncertain as the filter's now (or more). Counted as if
-  // independent of the state now, which it is not (see docs/kalman.md, open work 1).
-  const double map_var = filter_.road_height_variance(mounts_[static_cast<size_t>(front_laser_)], front_range_m_);
-  const double variance = 2.0 * sl * sl + join * join + typical_roughness_m2pm_ * spacing / 6.0 + map_var;
+  const double spacing = sample_spacing_m(x(F::kV));
+  // And the map's own error, counted as if independent of the state now, which it is not (see
+  // docs/kalman.md, open work 1).
+  const double variance = 2.0 * sl * sl + join * join + typical_roughness_m2pm_ * spacing / 6.0 + map_own_variance();
   if (!filter_.update_road(m, s.distance_m, h0, slope, variance)) return;
   st.roads[static_cast<size_t>(st.num_roads++)] = {s.laser_index, s.distance_m, h0, slope, variance};
   st.x = filter_.x();

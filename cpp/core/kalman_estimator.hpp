@@ -113,6 +113,11 @@ class KalmanEstimator {
   bool map_shape(double x_m, double speed_mps, double* height_m, double* slope, double* join_m) const;
   // The road under both wheels and the x accelerometer at an instant, the front axle at s_m.
   HalfCarFilter::Input input_at(double s_m, double speed_mps, double accel_x_mps2);
+  // The road between two laser samples at this speed (at least a map cell).
+  double sample_spacing_m(double speed_mps) const;
+  // The map's own error: the variance of the front laser's road height from the filter's heave
+  // and pitch now, which are as uncertain as those it mapped with a moment ago (or less).
+  double map_own_variance() const;
   void restart(int64_t utime);
   bool monotonic(int64_t utime, int64_t* last, int* backwards_run);
   bool valid_state(double speed_var, double speed_mps) const;

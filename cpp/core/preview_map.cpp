@@ -22,12 +22,23 @@ void PreviewMap::clear() {
   for (Last& l : last_) l.have = false;
   for (auto& p : points_) p.clear();
   std::fill(tested_x_.begin(), tested_x_.end(), -kMaxDistanceM);
+  lowest_written_ = INT64_MAX;
+  highest_written_ = INT64_MIN;
+}
+
+bool PreviewMap::written_span(double* from_m, double* to_m) const {
+  if (highest_written_ < lowest_written_) return false;
+  *from_m = static_cast<double>(lowest_written_) * spacing_;
+  *to_m = static_cast<double>(highest_written_ + 1) * spacing_;
+  return true;
 }
 
 void PreviewMap::put(int64_t index, double h) {
   const int64_t n = static_cast<int64_t>(cells_.size());
   Cell& c = cells_[static_cast<size_t>(((index % n) + n) % n)];
   if (c.index != index) c = Cell{index, 0.0, 0};  // a cell from a lap of the ring ago
+  lowest_written_ = std::min(lowest_written_, index);
+  highest_written_ = std::max(highest_written_, index);
   c.sum += h;
   c.count += 1;
 }

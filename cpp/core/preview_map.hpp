@@ -27,6 +27,9 @@ class PreviewMap {
   // Height at x linearly interpolated between the cell centres around it (the nearest cell
   // where only one of them is measured); false when neither is.
   bool interpolated_at(double x_m, double* height_m) const;
+  // The span of road any cell was written in since the last clear (false: none): no road
+  // outside it is mapped.
+  bool written_span(double* from_m, double* to_m) const;
   double spacing_m() const { return spacing_; }
 
   // Takes out of the map the one-sample spikes of `laser` that `other` (a laser that sees the
@@ -62,6 +65,7 @@ class PreviewMap {
   std::vector<Last> last_;
   std::vector<RingBuffer<Point>> points_;
   std::vector<double> tested_x_;  // per laser: its points up to here have been tested for spikes
+  int64_t lowest_written_ = INT64_MAX, highest_written_ = INT64_MIN;  // cell indices
 };
 
 }  // namespace roadprofile

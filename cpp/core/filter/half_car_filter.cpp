@@ -151,10 +151,10 @@ double HalfCarFilter::x_offset_prior_var() const {
          e.accel_bias_outlier_probability * e.accel_bias_outlier_sigma_mps2 * e.accel_bias_outlier_sigma_mps2;
 }
 
-Eigen::Matrix<double, HalfCarFilter::kInputs, 1> HalfCarFilter::input_vector(const Input& u) const {
+Eigen::Matrix<double, HalfCarFilter::kInputs, 1> HalfCarFilter::input_vector(const Input& u, double m) const {
   Eigen::Matrix<double, kInputs, 1> v;
   v << u.road_front_m, u.road_front_rate_mps, u.road_rear_m, u.road_rear_rate_mps, u.accel_x_mps2, 1.0,
-      moment_per_k(u) * x_(kKm);
+      m * x_(kKm);
   return v;
 }
 
@@ -211,8 +211,8 @@ const HalfCarFilter::Discrete& HalfCarFilter::discrete(double dt, int mode, int 
 }
 
 void HalfCarFilter::predict(double dt, const Input& u0, const Input& u1) {
-  const Eigen::Matrix<double, kInputs, 1> v0 = input_vector(u0), v1 = input_vector(u1);
   const double m0 = moment_per_k(u0), m1 = moment_per_k(u1);
+  const Eigen::Matrix<double, kInputs, 1> v0 = input_vector(u0, m0), v1 = input_vector(u1, m1);
   inhibit_moment(std::abs(m1) < kMinLearningAccelMps2 * c_.vehicle.body_mass_kg * c_.vehicle.cg_height_m);
   const Vec x0 = x_;
   Mat phi;
@@ -273,7 +273,7 @@ void HalfCarFilter::propagate_covariance(const Mat& phi, const Mat& q) {
 }
 
 double HalfCarFilter::acceleration(int row, const Input& u) const {
-  return A_[mode_].row(row).dot(x_) + B_[mode_].row(row).dot(input_vector(u));
+  return A_[mode_].row(row).dot(x_) + B_[mode_].row(row).dot(input_vector(u, moment_per_k(u)));
 }
 
 

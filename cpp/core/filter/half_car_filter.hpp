@@ -126,7 +126,8 @@ class HalfCarFilter {
   double x_offset_prior_var() const;
   void footprint_sensitivity(const LaserMount& m, double range_m, double* dh_dtheta, double* dx_dtheta) const;
   void symmetric();
-  Eigen::Matrix<double, kInputs, 1> input_vector(const Input& u) const;  // at the current state
+  // The model's inputs for u at the current state, moment_per_k(u) given.
+  Eigen::Matrix<double, kInputs, 1> input_vector(const Input& u, double moment_per_k) const;
   int contact_mode(const Vec& x, const Input& u) const;
 
   SystemConfig c_;
