@@ -13,6 +13,9 @@ using namespace input_checks;
 using F = HalfCarFilter;
 // How long the filter's history reaches back, at least (a GPS sample 1 s late is still fused).
 constexpr double kMinHistoryS = 2.0;
+// The longest road wavelength a profile is used for: ISO 8608's 0.011 cycles/m and the
+// profilers' 300 ft band. Corrections of the published distance are spread over it.
+constexpr double kDistanceCorrectionTravelM = 91.44;
 
 size_t samples_in(double seconds, double rate_hz) { return static_cast<size_t>(std::ceil(seconds * rate_hz)) + 16; }
 }  // namespace
@@ -75,6 +78,7 @@ void KalmanEstimator::restart(int64_t utime) {
   last_imu_utime_ = last_corner_utime_ = last_speed_utime_ = INT64_MIN;
   std::fill(last_laser_utime_.begin(), last_laser_utime_.end(), INT64_MIN);
   imu_backwards_ = corner_backwards_ = speed_backwards_ = 0;
+  last_gps_standing_ = false;
   std::fill(laser_backwards_.begin(), laser_backwards_.end(), 0);
   last_step_utime_ = INT64_MIN;
   newest_utime_ = utime;
@@ -331,7 +335,13 @@ void KalmanEstimator::step(const ImuSample& imu, const CornerAccelSample* corner
   const F::Vec& x = filter_.x();
   // The front axle at this instant, predicted; the inputs at the previous instant were this
   // function's result then.
-  const F::Input u = input_at(x(F::kS) + (first ? 0.0 : x(F::kV) * dt), x(F::kV), imu.accel_mps2[0]);
+  // The x accelerometer reads f_x = a_x cos(theta) - (g + z'') sin(theta). The model's row of
+  // the speed has g theta; the heave's part, z'' theta, is here, with z'' from the z
+  // accelerometer at the filter's pitch. Over a bump both are large together, and the mean of
+  // their product would go into the speed.
+  const double heave_accel = imu.accel_mps2[2] - x(F::kBz) - kGravityMps2;
+  const double accel_x = imu.accel_mps2[0] + heave_accel * x(F::kTheta);
+  const F::Input u = input_at(x(F::kS) + (first ? 0.0 : x(F::kV) * dt), x(F::kV), accel_x);
   const F::Input u0 = first ? u : last_input_;
   F::Inertial m;
   m.gyro_pitch_radps = imu.gyro_radps[1];
@@ -369,9 +379,33 @@ void KalmanEstimator::step(const ImuSample& imu, const CornerAccelSample* corner
   st.m = m;
   last_input_ = u;
   st.have_speed = false;
+  st.standing = false;  // until the GPS samples on both sides of it say so
   st.num_roads = 0;
   st.x = filter_.x();
   st.P = filter_.P();
+  advance_output_distance(history_.size() - 1);
+}
+
+void KalmanEstimator::advance_output_distance(size_t k) {
+  // The published distance: the filter's speed integrated, drawn to the filter's distance over
+  // kDistanceCorrectionTravelM of travel. Each GPS sample corrects the filter's distance through
+  // its correlation with the speed, by up to a few centimetres at once; a profile that took
+  // those steps would have its spacing wrong by them. Spread over the longest road wavelength a
+  // profile is used for, they move the profile as a whole and distort none of its waves. A
+  // step a point has been published from keeps its distance when a late GPS sample revises the
+  // speeds: the revision goes into the steps after it. The road map stays on the filter's
+  // distance, where the wheels read it.
+  Step& st = history_[k];
+  if (st.utime <= output_published_utime_) return;
+  if (st.chain_start || k == 0) {
+    st.output_distance_m = st.x(F::kS);  // a start or a restart: nothing to be continuous with
+    return;
+  }
+  const Step& prev = history_[k - 1];
+  const double travel = 0.5 * (prev.x(F::kV) + st.x(F::kV)) * st.dt_s;
+  const double predicted = prev.output_distance_m + travel;
+  st.output_distance_m =
+      predicted + (st.x(F::kS) - predicted) * std::min(1.0, std::abs(travel) / kDistanceCorrectionTravelM);
 }
 
 bool KalmanEstimator::fuse_speed(const SpeedSample& s) {
@@ -380,57 +414,83 @@ bool KalmanEstimator::fuse_speed(const SpeedSample& s) {
   while (j-- > 0 && history_[j].utime > s.utime) {}
   if (j >= history_.size()) return false;  // older than the history
   Step& at = history_[j];
-  filter_.set(at.x, at.P);
   at.have_speed = true;
   // A receiver's speed is a magnitude, max(0, v + noise): near zero its error is not zero-mean
   // (standing, it reads 0.8 sigma on average). A reading within its noise of zero is the car
   // standing.
   at.speed_mps = s.speed_mps < config_.estimator.gps_speed_sigma_mps ? 0.0 : s.speed_mps;
   at.speed_dt_s = (s.utime - at.utime) * 1e-6;
-  if (filter_.update_speed(at.speed_mps, at.speed_dt_s, at.u) || last_speed_fused_utime_ == INT64_MIN) {
-    last_speed_fused_utime_ = s.utime;
-  } else if (s.utime - last_speed_fused_utime_ > kSpeedResetUs) {
-    // A 5-sigma gate rejects a good GPS sample by chance once in 1.7 million: a second of them
-    // rejected means the filter's speed has gone wrong (a model the car is not, an offset it
-    // took for an acceleration), not the receiver. As PX4's EKF2 does, the speed is reset to
-    // the GPS.
-    filter_.reset_speed(at.speed_mps);
-    last_speed_fused_utime_ = s.utime;
+  auto update = [&] {
+    if (filter_.update_speed(at.speed_mps, at.speed_dt_s, at.u) || last_speed_fused_utime_ == INT64_MIN) {
+      last_speed_fused_utime_ = s.utime;
+    } else if (s.utime - last_speed_fused_utime_ > kSpeedResetUs) {
+      // A 5-sigma gate rejects a good GPS sample by chance once in 1.7 million: a second of
+      // them rejected means the filter's speed has gone wrong (a model the car is not, an
+      // offset it took for an acceleration), not the receiver. As PX4's EKF2 does, the speed
+      // is reset to the GPS.
+      filter_.reset_speed(at.speed_mps);
+      last_speed_fused_utime_ = s.utime;
+    }
+  };
+  // The zero-velocity update: a car that read standing at this sample and at the one before
+  // stood in between (from a standstill it cannot pass the receiver's noise and come back to
+  // rest within one GPS period). The steps between are taken again with it.
+  size_t from = j;
+  const bool standing = at.speed_mps == 0.0;
+  if (standing && last_gps_standing_ && last_gps_utime_ != INT64_MIN) {
+    size_t i = j;
+    while (i > 0 && history_[i].utime > last_gps_utime_) --i;
+    if (history_[i].utime <= last_gps_utime_) {
+      for (size_t k = i + 1; k <= j; ++k) history_[k].standing = true;
+      from = i;
+    }
   }
-  at.x = filter_.x();
-  at.P = filter_.P();
+  last_gps_standing_ = standing;
+  filter_.set(history_[from].x, history_[from].P);
+  if (from == j) {
+    update();
+    at.x = filter_.x();
+    at.P = filter_.P();
+    advance_output_distance(j);
+  }
   // Forward again through the stored inputs.
-  for (size_t k = j + 1; k < history_.size(); ++k) {
+  for (size_t k = from + 1; k < history_.size(); ++k) {
     Step& st = history_[k];
     filter_.predict(st.dt_s, st.u0, st.u);
     record_prior(&st);
     filter_.update_inertial(st.u, st.m);
-    if (st.have_speed) filter_.update_speed(st.speed_mps, st.speed_dt_s, st.u);
+    if (st.standing) filter_.update_standstill();
+    if (k == j) update();
+    else if (st.have_speed) filter_.update_speed(st.speed_mps, st.speed_dt_s, st.u);
     for (int r = 0; r < st.num_roads; ++r) {
       const Step::Road& rd = st.roads[static_cast<size_t>(r)];
       filter_.update_road(mounts_[static_cast<size_t>(rd.laser)], rd.distance_m, rd.map_m, rd.slope, rd.variance);
     }
     st.x = filter_.x();
     st.P = filter_.P();
+    advance_output_distance(k);
   }
   have_speed_ = true;
   last_gps_utime_ = std::max(last_gps_utime_, s.utime);
   return true;
 }
 
-bool KalmanEstimator::state_at(int64_t t, F::Vec* x, double* heave_var, double* speed_var) const {
+bool KalmanEstimator::state_at(int64_t t, StateAt* out) const {
   for (size_t k = history_.size(); k-- > 0;) {
     const Step& b = history_[k];
     if (b.utime == t || (b.utime < t && k + 1 < history_.size())) {
       if (b.utime == t) {
-        *x = b.x;
+        out->x = b.x;
+        out->output_distance_m = b.output_distance_m;
+        out->newest_step_utime = b.utime;
       } else {
         const Step& a = history_[k + 1];
         const double f = static_cast<double>(t - b.utime) / static_cast<double>(a.utime - b.utime);
-        *x = b.x + f * (a.x - b.x);
+        out->x = b.x + f * (a.x - b.x);
+        out->output_distance_m = b.output_distance_m + f * (a.output_distance_m - b.output_distance_m);
+        out->newest_step_utime = a.utime;
       }
-      *heave_var = b.P(F::kZ, F::kZ);
-      *speed_var = b.P(F::kV, F::kV);
+      out->speed_var = b.P(F::kV, F::kV);
       return true;
     }
     if (b.utime < t) return false;
@@ -446,20 +506,21 @@ bool KalmanEstimator::valid_state(double speed_var, double speed_mps) const {
   return have_speed_ && speed_var < e.max_speed_sigma_mps * e.max_speed_sigma_mps && speed_mps >= e.min_speed_mps;
 }
 
-void KalmanEstimator::point_from_state(const LaserMount& m, double range_m, const F::Vec& x, double speed_var,
-                                       ProfilePoint* p) const {
+void KalmanEstimator::point_from_state(const LaserMount& m, double range_m, const F::Vec& x, double axle_distance_m,
+                                       double speed_var, ProfilePoint* p) const {
   // The laser's reading on the body's state at its instant (the filter's, or offline the
-  // smoother's): the road's height at the footprint and where the footprint is.
+  // smoother's): the road's height at the footprint and where the footprint is, ahead of the
+  // front axle at axle_distance_m.
   const RoadPoint r = road_point_exact(m, config_.vehicle.cg_height_m, config_.vehicle.cg_to_front_axle_m, range_m,
                                        x(F::kZ), x(F::kTheta));
   p->body_heave_m = x(F::kZ);
   p->body_pitch_rad = x(F::kTheta);
-  p->axle_distance_m = x(F::kS);
+  p->axle_distance_m = axle_distance_m;
   p->heave_rate_mps = x(F::kDz);
   p->pitch_rate_radps = x(F::kDtheta);
   p->speed_mps = x(F::kV);
   p->height_m = r.height_m;
-  p->distance_m = x(F::kS) + r.footprint_ahead_of_axle_m;
+  p->distance_m = axle_distance_m + r.footprint_ahead_of_axle_m;
   p->valid = valid_state(speed_var, x(F::kV)) && std::isfinite(p->height_m) && std::isfinite(p->distance_m);
 }
 
@@ -486,15 +547,17 @@ void KalmanEstimator::emit(const LaserSample& s, bool inertial_missing) {
   if (!in_range) { break_line(); return; }
   p.raw_height_m = raw_height_m(m, s.distance_m);
   const int64_t t = s.utime + static_cast<int64_t>(std::llround(config_.sensors.laser_time_offset_s * 1e6));
-  F::Vec x;
-  double heave_var = 0.0, speed_var = 0.0;
-  if (inertial_missing || !state_at(t, &x, &heave_var, &speed_var)) { break_line(); return; }
-  point_from_state(m, s.distance_m, x, speed_var, &p);
+  StateAt a;
+  if (inertial_missing || !state_at(t, &a)) { break_line(); return; }
+  point_from_state(m, s.distance_m, a.x, a.output_distance_m, a.speed_var, &p);
+  output_published_utime_ = std::max(output_published_utime_, a.newest_step_utime);
+  // The road map is on the filter's distance, where the wheels read it.
+  const double map_x_m = p.distance_m - p.axle_distance_m + a.x(F::kS);
   if (q) q->smoothable = true;
   if (observe_only_[li]) return;  // its geometry is being calibrated: it makes no road
   if (p.valid) {
-    if (!remeasures_[li]) learn_roughness(p.distance_m, p.height_m);
-    map_.add(s.laser_index, p.distance_m, p.height_m);
+    if (!remeasures_[li]) learn_roughness(map_x_m, p.height_m);
+    map_.add(s.laser_index, map_x_m, p.height_m);
     if (remeasures_[li]) {
       // This laser and the front one see the same road: a one-sample spike of either, which the
       // other does not see, is taken out of the map before the wheels get there.
@@ -682,7 +745,7 @@ void KalmanEstimator::release_smoothed(bool all) {
     F::Vec x;
     double speed_var = 0.0;
     if (q.smoothable && smoothed_state_at(q.t, &x, &speed_var))
-      point_from_state(mounts_[static_cast<size_t>(p.laser_index)], q.range_m, x, speed_var, &p);
+      point_from_state(mounts_[static_cast<size_t>(p.laser_index)], q.range_m, x, x(F::kS), speed_var, &p);
     pending_->pop_front();
   }
   // Keep the newest final step: the points between it and the next are interpolated next time.
@@ -706,7 +769,9 @@ void KalmanEstimator::fill_preview(Preview* pv) const {
   const double ahead_s = std::max(0.0, (newest_utime_ - b.utime) * 1e-6);
   const double v = b.x(F::kV), s = b.x(F::kS) + v * ahead_s;
   pv->utime = std::max(b.utime, newest_utime_);
-  pv->front_axle_distance_m = s;
+  // Its cells are the map's, ahead of the front axle; the axle is at the published distance,
+  // that of the profile points.
+  pv->front_axle_distance_m = b.output_distance_m + v * ahead_s;
   pv->speed_mps = v;
   const bool ok_state = valid_state(b.P(F::kV, F::kV), v);
   for (size_t i = 0; i < pv->height_m.size(); ++i) {
@@ -718,16 +783,17 @@ void KalmanEstimator::fill_preview(Preview* pv) const {
 }
 
 bool KalmanEstimator::body_state_at(int64_t utime, BodyState* out) const {
-  F::Vec x;
-  double hv, sv;
-  if (!state_at(utime, &x, &hv, &sv)) return false;
+  StateAt a;
+  if (!state_at(utime, &a)) return false;
+  const F::Vec& x = a.x;
   out->utime = utime;
   out->heave_m = x(F::kZ);
   out->pitch_rad = x(F::kTheta);
-  out->distance_m = out->output_distance_m = x(F::kS);
+  out->distance_m = x(F::kS);
+  out->output_distance_m = a.output_distance_m;  // the profile points'
   out->speed_mps = x(F::kV);
   out->stopped = x(F::kV) < config_.estimator.min_speed_mps;
-  out->valid = valid_state(sv, x(F::kV));
+  out->valid = valid_state(a.speed_var, x(F::kV));
   return true;
 }
 

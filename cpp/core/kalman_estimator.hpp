@@ -71,12 +71,14 @@ class KalmanEstimator {
     HalfCarFilter::Inertial m;
     bool have_speed = false;
     double speed_mps = 0.0, speed_dt_s = 0.0;
+    bool standing = false;  // between two GPS samples that read standing: zero velocity
     // Lasers fused at this step (update_road), for a replay.
     struct Road { int laser; double distance_m, map_m, slope, variance; };
     std::array<Road, 4> roads;
     int num_roads = 0;
     HalfCarFilter::Vec x;
     HalfCarFilter::Mat P;
+    double output_distance_m = 0.0;  // the front axle's published distance
     // For the offline smoother: the prediction this step started from, and its transition.
     bool chain_start = false;
     HalfCarFilter::Vec x_prior;
@@ -106,9 +108,19 @@ class KalmanEstimator {
   bool lasers_cover(int64_t utime) const;
   void fuse_lasers_at(int64_t utime);
   void emit(const LaserSample& s, bool inertial_missing);
-  void point_from_state(const LaserMount& m, double range_m, const HalfCarFilter::Vec& x, double speed_var,
-                        ProfilePoint* p) const;
-  bool state_at(int64_t utime, HalfCarFilter::Vec* x, double* heave_var, double* speed_var) const;
+  void point_from_state(const LaserMount& m, double range_m, const HalfCarFilter::Vec& x, double axle_distance_m,
+                        double speed_var, ProfilePoint* p) const;
+  // The filter's state at an instant, linear between its steps, and the published distance.
+  struct StateAt {
+    HalfCarFilter::Vec x;
+    double speed_var = 0.0;
+    double output_distance_m = 0.0;
+    int64_t newest_step_utime = 0;  // the newest step it is taken from
+  };
+  bool state_at(int64_t utime, StateAt* out) const;
+  // The published distance of step k (see the .cpp).
+  void advance_output_distance(size_t k);
+  int64_t output_published_utime_ = INT64_MIN;  // the newest step a point has its distance from
   // The map's height, slope and join error (between laser samples) at x_m.
   bool map_shape(double x_m, double speed_mps, double* height_m, double* slope, double* join_m) const;
   // The road under both wheels and the x accelerometer at an instant, the front axle at s_m.
@@ -170,6 +182,7 @@ class KalmanEstimator {
   int64_t last_gps_utime_ = INT64_MIN;
   int64_t last_speed_fused_utime_ = INT64_MIN;  // the last GPS sample the filter took
   static constexpr int64_t kSpeedResetUs = 1'000'000;
+  bool last_gps_standing_ = false;  // the newest GPS sample read the car standing
   int64_t newest_utime_ = INT64_MIN;
   int64_t clock_reset_utime_ = INT64_MIN;
   int64_t gap_utime_ = INT64_MIN;

@@ -48,8 +48,10 @@ def test_offline_in_mode_kalman_smooths_the_whole_drive(bin_dir, sim_log, tmp_pa
             assert t == sorted(t)
     for sid, c in causal.items():
         w, b = whole[sid], batch[sid]
-        # The GPS samples after an instant tell its speed too: the position error grows much less.
-        assert w.position_drift_10m_cm < 0.5 * c.position_drift_10m_cm, (w, c)
+        # The GPS samples after an instant tell its speed too: the position error grows less than
+        # causally, where only the samples before it count (and where corrections from the later
+        # ones are spread over the longest wavelength, so they cannot improve the 10 m windows).
+        assert w.position_drift_10m_cm < 0.8 * c.position_drift_10m_cm, (w, c)
         # Heights: no worse than causal (the road map under the wheels is the causal one).
         assert w.rms_mm < 1.1 * c.rms_mm + 0.02 and w.after_bump_rms_mm < 1.1 * c.after_bump_rms_mm + 0.02
         # Batches of two lags: each point smoothed with at least 5 s of later data, which holds
@@ -94,3 +96,53 @@ def test_a_car_unlike_its_config_brakes_to_a_standstill_and_stands(bin_dir, sim_
     assert standing.sum() > 500
     moved = x[standing].max() - x[standing].min()
     assert moved < 0.1, f"the distance moved {moved:.2f} m while standing"
+
+
+def _laser1_with_truth(bin_dir, log, out):
+    """LASER_1's points: time (s), published distance, valid, true speed and true footprint."""
+    r = subprocess.run([str(bin_dir / "roadprofile-estimator"), "--quiet", "--mode", "kalman", "--replay", str(log),
+                        "--output", str(out)], capture_output=True, text=True, env=lcm_env())
+    assert r.returncode == 0, r.stderr
+    msgs = read_log(str(out), {"ROAD_PROFILE", "SIM_TRUTH"})
+    prof = [m for m in msgs.channel("ROAD_PROFILE") if m.sensor_id == "LASER_1"]
+    truth = {m.utime: m for m in msgs.channel("SIM_TRUTH")}
+    t = np.array([m.utime for m in prof]) * 1e-6
+    speed = np.array([truth[m.utime].speed_mps if m.utime in truth else np.nan for m in prof])
+    foot = np.array([truth[m.utime].lasers[0].footprint_distance_m if m.utime in truth else np.nan for m in prof])
+    valid = np.array([m.valid for m in prof], bool)
+    return t, np.array([m.distance_m for m in prof]), valid, speed, foot
+
+
+def test_the_published_distance_takes_no_steps(bin_dir, sim_log, tmp_path):
+    # Each GPS sample corrects the filter's distance through its correlation with the speed, by
+    # up to a few centimetres at once (2.4 cm on this drive, where a laser's samples are 4.2 cm
+    # apart). The published distance integrates the filter's speed and takes those corrections
+    # over 91.44 m of travel: from one sample to the next (5 ms) its error changes by the
+    # speed's error times 5 ms (GPS noise 0.05 m/s: 0.25 mm at 5 sigmas), a share of a
+    # correction (10 cm x 4.2 cm / 91.44 m: 0.05 mm) and the footprint's own (the pitch's error
+    # times the laser's height).
+    log = sim_log("bump30_seed2", "--road", "bump", "--speed-kph", "30", "--bump-at-m", "30", "--seed", "2")
+    t, x, valid, v, foot = _laser1_with_truth(bin_dir, log, tmp_path / "e.lcmlog")
+    ok = valid & np.isfinite(foot)
+    step_error = np.diff(x - foot)[ok[1:] & ok[:-1]]
+    worst = np.abs(step_error).max()
+    assert worst < 0.3e-3, f"the published distance's error changed by {worst * 1e3:.2f} mm in one step"
+
+
+def test_standing_the_speed_is_zero_and_the_distance_holds(bin_dir, sim_log, tmp_path):
+    # Stop and go: 30 km/h, braking at 3 m/s^2 from 6 s to a stop at 8.8 s, 5 s standing. The GPS
+    # reads max(0, v + noise); between two samples that read standing the car stood, and its
+    # speed is zero (the zero-velocity update). Without it, the filter's speed stood at
+    # 35-40 mm/s on this seed (its pitch 1.3 mrad off after the braking, which the x offset had
+    # not taken up), and the distance went on by 17 cm while the car stood.
+    log = sim_log("stop_go_seed6", "--road", "bump", "--speed-kph", "30", "--brake-mps2", "3", "--brake-at-s", "6",
+                  "--stand-s", "5", "--accel-mps2", "2", "--duration-s", "20", "--seed", "6")
+    t, x, _, v, _ = _laser1_with_truth(bin_dir, log, tmp_path / "e.lcmlog")
+    standing = (v == 0.0) & (t > t[0] + 9.5) & (t < t[0] + 13.5)
+    assert standing.sum() > 500
+    moved = x[standing].max() - x[standing].min()
+    # A point is published before the GPS sample after it has confirmed the standstill: its
+    # step's speed is the filter's prediction from the last confirmed one, off by what the x
+    # offset has not taken up yet and by the readings of noise above the receiver's sigma (16 %
+    # of them, standing), which the filter fuses as a speed. 6 mm over these 4 s.
+    assert moved < 0.01, f"the distance moved {moved * 100:.1f} cm while standing"

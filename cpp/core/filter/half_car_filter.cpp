@@ -60,6 +60,7 @@ HalfCarFilter::HalfCarFilter(const SystemConfig& c) : c_(c), model_(c.vehicle) {
   r_accel_pair_ = r_accel_ / 2.0;
   r_gyro_ = sp.gyro_noise_density_radps_per_rthz * sp.gyro_noise_density_radps_per_rthz * fs / 2.0;
   r_speed_ = e.gps_speed_sigma_mps * e.gps_speed_sigma_mps;
+  r_standstill_ = na * na / sp.speed_rate_hz;
 
   nominal_dt_s_ = 1.0 / fs;
   // The offsets from kMoving on have no dynamics: what propagate_covariance relies on.
@@ -370,6 +371,15 @@ bool HalfCarFilter::update_speed(double speed_mps, double dt, const Input& u) {
   H += dt * A_[mode_].row(kV);
   const double predicted = x_(kV) + dt * acceleration(kV, u);
   const bool ok = scalar_update(H, speed_mps - predicted, r_speed_);
+  symmetric();
+  return ok;
+}
+
+bool HalfCarFilter::update_standstill() {
+  innov_index_ = 7;
+  Row H = Row::Zero();
+  H(kV) = 1.0;
+  const bool ok = scalar_update(H, -x_(kV), r_standstill_);
   symmetric();
   return ok;
 }

@@ -95,6 +95,9 @@ class HalfCarFilter {
   Used update_inertial(const Input& u, const Inertial& m);
   // A GPS speed sample for the state's instant plus dt_s (within a step), u that step's input.
   bool update_speed(double speed_mps, double dt_s, const Input& u);
+  // A car standing still: its speed is zero, to what the x accelerometer's noise lets a speed
+  // wander over one GPS period (the GPS tells that it stands).
+  bool update_standstill();
   // A laser that sees road another laser mapped a moment before (its footprint on the map at
   // height map_m, slope map_slope): the road has not moved, so the map minus what this laser
   // sees is zero, up to variance. It measures the heave and the pitch against the heave and
@@ -166,6 +169,7 @@ class HalfCarFilter {
   double gate_sigma_ = 5.0;
   std::array<double, 7> innov_{}, innov_sigma_{};
   int innov_index_ = 0;
+  double r_standstill_ = 0.0;
   MovingMat transition_ = MovingMat::Identity();
   Vec x_;
   Mat P_;
