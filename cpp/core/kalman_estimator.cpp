@@ -341,7 +341,10 @@ void KalmanEstimator::step(const ImuSample& imu, const CornerAccelSample* corner
   // their product would go into the speed.
   const double heave_accel = imu.accel_mps2[2] - x(F::kBz) - kGravityMps2;
   const double accel_x = imu.accel_mps2[0] + heave_accel * x(F::kTheta);
-  const F::Input u = input_at(x(F::kS) + (first ? 0.0 : x(F::kV) * dt), x(F::kV), accel_x);
+  // The road map is on the published distance (see advance_output_distance), and so are the
+  // wheels that read it.
+  const double axle_m = history_.empty() ? x(F::kS) : history_.back().output_distance_m;
+  const F::Input u = input_at(axle_m + (first ? 0.0 : x(F::kV) * dt), x(F::kV), accel_x);
   const F::Input u0 = first ? u : last_input_;
   F::Inertial m;
   m.gyro_pitch_radps = imu.gyro_radps[1];
@@ -393,8 +396,13 @@ void KalmanEstimator::advance_output_distance(size_t k) {
   // those steps would have its spacing wrong by them. Spread over the longest road wavelength a
   // profile is used for, they move the profile as a whole and distort none of its waves. A
   // step a point has been published from keeps its distance when a late GPS sample revises the
-  // speeds: the revision goes into the steps after it. The road map stays on the filter's
-  // distance, where the wheels read it.
+  // speeds: the revision goes into the steps after it.
+  // The road map is on this distance too, and the wheels read it there: what matters to them
+  // is how far the car went since a laser saw the road they meet, the speed integrated over
+  // those 0.1-1.3 s, and not the corrections of errors from long before that s takes in
+  // between (at 10 km/h, up to 3 cm of them between the front laser and the rear wheel, on a
+  // bump's flank 10 mm of road). It is the odometry frame of ROS's REP 105: continuous, for
+  // local sensing, where the corrected one jumps.
   Step& st = history_[k];
   if (st.utime <= output_published_utime_) return;
   if (st.chain_start || k == 0) {
@@ -551,13 +559,11 @@ void KalmanEstimator::emit(const LaserSample& s, bool inertial_missing) {
   if (inertial_missing || !state_at(t, &a)) { break_line(); return; }
   point_from_state(m, s.distance_m, a.x, a.output_distance_m, a.speed_var, &p);
   output_published_utime_ = std::max(output_published_utime_, a.newest_step_utime);
-  // The road map is on the filter's distance, where the wheels read it.
-  const double map_x_m = p.distance_m - p.axle_distance_m + a.x(F::kS);
   if (q) q->smoothable = true;
   if (observe_only_[li]) return;  // its geometry is being calibrated: it makes no road
   if (p.valid) {
-    if (!remeasures_[li]) learn_roughness(map_x_m, p.height_m);
-    map_.add(s.laser_index, map_x_m, p.height_m);
+    if (!remeasures_[li]) learn_roughness(p.distance_m, p.height_m);
+    map_.add(s.laser_index, p.distance_m, p.height_m);
     if (remeasures_[li]) {
       // This laser and the front one see the same road: a one-sample spike of either, which the
       // other does not see, is taken out of the map before the wheels get there.
@@ -579,7 +585,7 @@ void KalmanEstimator::fuse_road(const LaserSample& s) {
   const F::Vec& x = filter_.x();
   const RoadPoint r = road_point_exact(m, config_.vehicle.cg_height_m, config_.vehicle.cg_to_front_axle_m,
                                        s.distance_m, x(F::kZ), x(F::kTheta));
-  const double at = x(F::kS) + r.footprint_ahead_of_axle_m;
+  const double at = st.output_distance_m + r.footprint_ahead_of_axle_m;  // on the map's distance
   double h0, slope, join;
   if (!map_shape(at, std::abs(x(F::kV)), &h0, &slope, &join)) return;
   // Both lasers' noise, and the map's error between laser samples.
@@ -767,11 +773,9 @@ void KalmanEstimator::fill_preview(Preview* pv) const {
   const Step& b = history_.back();
   // Output predictor: the newest state carried to the newest input's instant.
   const double ahead_s = std::max(0.0, (newest_utime_ - b.utime) * 1e-6);
-  const double v = b.x(F::kV), s = b.x(F::kS) + v * ahead_s;
+  const double v = b.x(F::kV), s = b.output_distance_m + v * ahead_s;
   pv->utime = std::max(b.utime, newest_utime_);
-  // Its cells are the map's, ahead of the front axle; the axle is at the published distance,
-  // that of the profile points.
-  pv->front_axle_distance_m = b.output_distance_m + v * ahead_s;
+  pv->front_axle_distance_m = s;
   pv->speed_mps = v;
   const bool ok_state = valid_state(b.P(F::kV, F::kV), v);
   for (size_t i = 0; i < pv->height_m.size(); ++i) {
