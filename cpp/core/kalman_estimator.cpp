@@ -333,16 +333,15 @@ void KalmanEstimator::step(const ImuSample& imu, const CornerAccelSample* corner
   }
   last_step_utime_ = imu.utime;
   const F::Vec& x = filter_.x();
-  // The front axle at this instant, predicted; the inputs at the previous instant were this
-  // function's result then.
   // The x accelerometer reads f_x = a_x cos(theta) - (g + z'') sin(theta). The model's row of
   // the speed has g theta; the heave's part, z'' theta, is here, with z'' from the z
   // accelerometer at the filter's pitch. Over a bump both are large together, and the mean of
   // their product would go into the speed.
   const double heave_accel = imu.accel_mps2[2] - x(F::kBz) - kGravityMps2;
   const double accel_x = imu.accel_mps2[0] + heave_accel * x(F::kTheta);
-  // The road map is on the published distance (see advance_output_distance), and so are the
-  // wheels that read it.
+  // The front axle at this instant, predicted, on the published distance, where the road map
+  // is (see advance_output_distance); the inputs at the previous instant were this function's
+  // result then.
   const double axle_m = history_.empty() ? x(F::kS) : history_.back().output_distance_m;
   const F::Input u = input_at(axle_m + (first ? 0.0 : x(F::kV) * dt), x(F::kV), accel_x);
   const F::Input u0 = first ? u : last_input_;
