@@ -415,11 +415,16 @@ void KalmanEstimator::advance_output_distance(size_t k) {
       predicted + (st.x(F::kS) - predicted) * std::min(1.0, std::abs(travel) / kDistanceCorrectionTravelM);
 }
 
+size_t KalmanEstimator::step_at_or_before(int64_t utime) const {
+  size_t k = history_.size();
+  while (k-- > 0 && history_[k].utime > utime) {}
+  return k < history_.size() ? k : history_.size();
+}
+
 bool KalmanEstimator::fuse_speed(const SpeedSample& s) {
-  // The step of the sample's instant: the newest one at or before it.
-  size_t j = history_.size();
-  while (j-- > 0 && history_[j].utime > s.utime) {}
-  if (j >= history_.size()) return false;  // older than the history
+  // The step of the sample's instant.
+  const size_t j = step_at_or_before(s.utime);
+  if (j == history_.size()) return false;  // older than the history
   Step& at = history_[j];
   at.have_speed = true;
   // A receiver's speed is a magnitude, max(0, v + noise): near zero its error is not zero-mean
@@ -445,9 +450,8 @@ bool KalmanEstimator::fuse_speed(const SpeedSample& s) {
   size_t from = j;
   const bool standing = at.speed_mps == 0.0;
   if (standing && last_gps_standing_ && last_gps_utime_ != INT64_MIN) {
-    size_t i = j;
-    while (i > 0 && history_[i].utime > last_gps_utime_) --i;
-    if (history_[i].utime <= last_gps_utime_) {
+    const size_t i = step_at_or_before(last_gps_utime_);
+    if (i < j) {
       for (size_t k = i + 1; k <= j; ++k) history_[k].standing = true;
       from = i;
     }

@@ -100,6 +100,8 @@ class KalmanEstimator {
   void advance();
   void step(const ImuSample& imu, const CornerAccelSample* corner);
   bool corners_at(int64_t utime, CornerAccelSample* out) const;
+  // The history's newest step at or before utime (history_.size() when there is none).
+  size_t step_at_or_before(int64_t utime) const;
   // Fuses a GPS sample at its instant; false when the history does not reach it.
   bool fuse_speed(const SpeedSample& s);
   void emit_lasers();
