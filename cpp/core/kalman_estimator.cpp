@@ -79,6 +79,7 @@ void KalmanEstimator::restart(int64_t utime) {
   std::fill(last_laser_utime_.begin(), last_laser_utime_.end(), INT64_MIN);
   imu_backwards_ = corner_backwards_ = speed_backwards_ = 0;
   last_gps_standing_ = false;
+  output_published_utime_ = INT64_MIN;  // the new clock's steps are all new
   std::fill(laser_backwards_.begin(), laser_backwards_.end(), 0);
   last_step_utime_ = INT64_MIN;
   newest_utime_ = utime;
