@@ -271,9 +271,12 @@ F::Input KalmanEstimator::input_at(double s, double v, double accel_x) {
       *rate[w] = slope[w] * v;
       known = KnownRoad{x[w], hm[w], true, true};
       // How well the map knows the road there: the lasers' noise and the join. The slope's
-      // error: the noise of two samples a spacing apart, and the join's (4 join / spacing).
+      // error: the noise of two samples a spacing apart, the join's (4 join / spacing), and
+      // the road's own slope between the samples, which drives the wheel through the tyre's
+      // damping over each step (a new stretch of road per step: white in the step).
       u.road_sigma_m[w] = std::sqrt(sl * sl + j * j);
-      u.road_rate_sigma_mps[w] = std::sqrt(2.0 * sl * sl + 16.0 * j * j) / spacing * std::abs(v);
+      const double map_rate_sigma = std::sqrt(2.0 * sl * sl + 16.0 * j * j) / spacing * std::abs(v);
+      u.road_rate_sigma_mps[w] = std::hypot(map_rate_sigma, between_rate_sigma);
       u.unmapped_road_sigma_m[w] = between_sigma;
       continue;
     }
