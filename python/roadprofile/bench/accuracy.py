@@ -10,6 +10,7 @@ the worst seed) and returns the raw numbers for the JSON results.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import re
 import subprocess
@@ -29,11 +30,29 @@ BUMP = (BUMP_AT_M, BUMP_AT_M + 0.35)
 
 # name -> (sim arguments, scored bump or None, the issue's targets for the default mode[, the plant's
 # vehicle keys scaled by these factors, the estimator keeping the config's])
+# The specification of the plant's ideal sensors (sim --ideal: no noise, offset or drift), for the
+# estimator's config: a hundredth of config/paper_halfcar.yaml's datasheet figures. Not zero: a
+# Kalman filter told that a sensor is exact divides by its zero variance. Only mode kalman reads
+# the sensors section (the GPS's figure is the estimator section's, which the default mode reads
+# too: it stays).
+IDEAL_SENSOR_SPECS = {
+    "sensors.accel_noise_density_mps2_per_rthz": 2.45e-5, "sensors.accel_bias_sigma_mps2": 5e-4,
+    "sensors.accel_bias_drift_mps2_per_rts": 5e-6, "sensors.gyro_noise_density_radps_per_rthz": 2e-6,
+    "sensors.gyro_bias_sigma_radps": 1.7e-5, "sensors.gyro_bias_drift_radps_per_rts": 2e-7,
+    "sensors.laser_noise_m": 1e-6,
+}
 SCENARIOS = {
     "bump 10 km/h": (["--road", "bump", "--speed-kph", "10"], BUMP, dict(after_bump_rms_mm=2.0, bump_height_error_mm=1.5, position_drift_10m_cm=8, level_after_bump_mm=2.0)),
     "bump 30 km/h": (["--road", "bump", "--speed-kph", "30"], BUMP, dict(after_bump_rms_mm=0.8, bump_height_error_mm=0.5, position_drift_10m_cm=4, level_after_bump_mm=0.8)),
     "bump 60 km/h": (["--road", "bump", "--speed-kph", "60"], BUMP, dict(after_bump_rms_mm=0.5, bump_height_error_mm=0.5, position_drift_10m_cm=3, level_after_bump_mm=0.5)),
     "ISO C 500 m 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "500"], None, dict(rms_mm=0.6, preview_rms_mm=1.0, rms_91m_mm=1.0)),
+    # What bounds the 91 m band: the pitch gyro's white noise. No road-fixed sensor sees the
+    # body's pitch against gravity over seconds, so the angle random walk the gyro integrates
+    # tilts the profile (its height error is the tilt integrated over the distance). The same
+    # row with a gyro ten times quieter (plant and datasheet figure alike). No target.
+    "ISO C 500 m 50 km/h, gyro 10x quieter": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "500"], None, {},
+                                              {}, {"sensors.gyro_noise_density_radps_per_rthz": 2e-5},
+                                              {"simulation.gyro_noise_density_radps_per_rthz": 2e-5}),
     # Robustness: a poor road (ISO 8608 class D, four times class C's roughness), 300 m at 40 km/h.
     # The body pitches by up to 20 mrad at its modes, about a flat-road speed reference that
     # cannot know it. No target.
@@ -82,8 +101,12 @@ SCENARIOS = {
     "bump 30 km/h from standing": (["--road", "bump", "--speed-kph", "0", "--accel-mps2", "2", "--brake-at-s", "5",
                                     "--to-kph", "30"], BUMP,
                                    dict(after_bump_rms_mm=0.8, bump_height_error_mm=0.5, position_drift_10m_cm=4)),
-    "ideal bump 30 km/h": (["--road", "bump", "--speed-kph", "30", "--ideal"], BUMP, dict(rms_mm=0.1, after_bump_rms_mm=0.1, level_after_bump_mm=0.1)),
-    "ideal ISO C 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal"], None, dict(rms_mm=0.1, rms_91m_mm=0.1)),
+    # Ideal sensors (the plant's --ideal), described as such to the estimator: mode kalman's
+    # noise model is the sensors' specification (IDEAL_SENSOR_SPECS).
+    "ideal bump 30 km/h": (["--road", "bump", "--speed-kph", "30", "--ideal"], BUMP,
+                           dict(rms_mm=0.1, after_bump_rms_mm=0.1, level_after_bump_mm=0.1), {}, IDEAL_SENSOR_SPECS),
+    "ideal ISO C 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal"], None,
+                            dict(rms_mm=0.1, rms_91m_mm=0.1), {}, IDEAL_SENSOR_SPECS),
 }
 # Mode kalman --offline (the smoother) against the kalman targets, with the issue's own where it has one.
 OFFLINE_TARGETS = {"ISO C 500 m 50 km/h": dict(rms_91m_mm=0.5)}
@@ -102,7 +125,15 @@ def edited_config(workdir: Path, config: str | None, name: str, new_values: dict
     from roadprofile.config import default_config_path
     text = Path(config or default_config_path()).read_text()
     for key, new in new_values.items():
-        m = re.search(rf"^(\s*{key}:\s*)([-0-9.eE+]+)", text, re.M)
+        # "section.key" is the key in that top-level section; a bare key is its first in the file.
+        section, _, leaf = key.rpartition(".")
+        begin = 0
+        if section:
+            top = re.search(rf"^{section}:", text, re.M)
+            if not top:
+                raise KeyError(f"{section} is not a section of the config")
+            begin = top.end()
+        m = re.compile(rf"^(\s*{leaf}:\s*)([-0-9.eE+]+)", re.M).search(text, begin)
         if not m:
             raise KeyError(f"{key} is not a key of the config")
         text = text[:m.start(2)] + repr(new(float(m.group(2)))) + text[m.end(2):]
@@ -119,8 +150,10 @@ def scaled_vehicle_config(workdir: Path, config: str | None, factors: dict) -> s
 
 def config_with(workdir: Path, config: str | None, values: dict) -> str:
     """A copy of the config with some keys set (for the plant and the estimator alike)."""
-    return edited_config(workdir, config, "config_" + "_".join(f"{k}={v}" for k, v in values.items()) + ".yaml",
-                         {k: (lambda old, v=v: v) for k, v in values.items()})
+    name = "_".join(f"{k}={v}" for k, v in values.items())
+    if len(name) > 200:  # a file name has at most 255 bytes
+        name = hashlib.sha1(name.encode()).hexdigest()
+    return edited_config(workdir, config, f"config_{name}.yaml", {k: (lambda old, v=v: v) for k, v in values.items()})
 
 
 def scenario_parts(name: str):

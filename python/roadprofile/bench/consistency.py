@@ -19,15 +19,16 @@ import lcm
 import numpy as np
 
 from roadprofile import _core
-from roadprofile.bench.accuracy import BUMP_AT_M
+from roadprofile.bench.accuracy import BUMP_AT_M, IDEAL_SENSOR_SPECS, config_with
 from roadprofile.config import default_config_path
 from roadprofile.lcm_util import decode_any
 
+# The ideal rows tell the estimator its sensors are ideal, as the accuracy bench's do.
 ROWS = {
-    "bump 30 km/h": ["--road", "bump", "--speed-kph", "30"],
-    "ISO C 200 m 50 km/h": ["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200"],
-    "ideal bump 30 km/h": ["--road", "bump", "--speed-kph", "30", "--ideal"],
-    "ideal ISO C 200 m 50 km/h": ["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal"],
+    "bump 30 km/h": (["--road", "bump", "--speed-kph", "30"], False),
+    "ISO C 200 m 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200"], False),
+    "ideal bump 30 km/h": (["--road", "bump", "--speed-kph", "30", "--ideal"], True),
+    "ideal ISO C 200 m 50 km/h": (["--road", "iso-C", "--speed-kph", "50", "--road-length-m", "200", "--ideal"], True),
 }
 
 
@@ -76,13 +77,14 @@ def main(argv=None):
     lines = ["| row | heave NEES | pitch NEES | heave error / sigma mm | pitch error / sigma mrad |", "|---|---|---|---|---|"]
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for name, args in ROWS.items():
+        for name, (args, ideal) in ROWS.items():
+            config = config_with(Path(tmp), a.config, IDEAL_SENSOR_SPECS) if ideal else a.config
             res = []
             for seed in range(1, a.seeds + 1):
                 log = Path(tmp) / "c.lcmlog"
                 subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--output", str(log), "--seed",
                                 str(seed), "--bump-at-m", str(BUMP_AT_M), "--config", a.config, *args], check=True)
-                res.append(nees(str(log), a.config))
+                res.append(nees(str(log), config))
                 log.unlink()
             med = {k: float(np.median([r[k] for r in res])) for k in res[0]}
             out[name] = med
