@@ -31,13 +31,15 @@ OutputFile::OutputFile(std::string path) : path_(std::move(path)) {
   }
   if (stat(path_.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
     // A device, a pipe or a socket (/dev/null, a FIFO to another program): written as it is. A
-    // temporary file renamed over it would replace the device node with a regular file.
-    const int fd = open(path_.c_str(), O_WRONLY);
-    if (fd < 0) {
+    // temporary file renamed over it would replace the device node with a regular file. The
+    // descriptor of this check stays open until the output is finished: a FIFO whose last
+    // writer closes gives its reader end-of-file, and the writer that opens it next would then
+    // wait for a reader that has gone.
+    held_fd_ = open(path_.c_str(), O_WRONLY);
+    if (held_fd_ < 0) {
       error_ = "cannot write " + path_ + ": " + std::strerror(errno);
       return;
     }
-    close(fd);
     temp_ = path_;
     direct_ = true;
     return;
@@ -60,6 +62,7 @@ OutputFile::OutputFile(std::string path) : path_(std::move(path)) {
 }
 
 OutputFile::~OutputFile() {
+  if (held_fd_ >= 0) close(held_fd_);
   if (!committed_ && !direct_ && !temp_.empty()) unlink(temp_.c_str());
 }
 
@@ -70,8 +73,10 @@ void OutputFile::fail(int e) {
 bool OutputFile::commit() {
   if (!ok() || temp_.empty()) return false;
   if (direct_) {
-    committed_ = true;
-    return true;
+    if (held_fd_ >= 0 && close(held_fd_) != 0) fail(errno);
+    held_fd_ = -1;
+    committed_ = ok();
+    return committed_;
   }
   const int fd = open(temp_.c_str(), O_RDONLY);
   if (fd < 0 || fsync(fd) != 0) fail(errno);

@@ -32,6 +32,7 @@ class OutputFile {
   std::string path_, temp_, error_;
   bool committed_ = false;
   bool direct_ = false;  // not a regular file (/dev/null, a FIFO): written in place, not renamed
+  int held_fd_ = -1;     // a direct output's descriptor, open until commit (see the constructor)
 };
 
 // Writes text into out's temporary file (not committed); "" on success, else the one-line reason.
