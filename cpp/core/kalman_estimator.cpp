@@ -260,6 +260,7 @@ F::Input KalmanEstimator::input_at(double s, double v, double accel_x) {
   // wheels the model cannot predict: the wheel accelerometers see it.
   const double between_sigma = std::sqrt(r * spacing / 6.0);
   const double between_rate_sigma = std::sqrt(r / spacing) * std::abs(v);
+  const double typical_rate_sigma = std::sqrt(typical_roughness_m2pm_ / spacing) * std::abs(v);
   double* height[2] = {&u.road_front_m, &u.road_rear_m};
   double* rate[2] = {&u.road_front_rate_mps, &u.road_rear_rate_mps};
   for (int w = 0; w < 2; ++w) {
@@ -273,10 +274,12 @@ F::Input KalmanEstimator::input_at(double s, double v, double accel_x) {
       // How well the map knows the road there: the lasers' noise and the join. The slope's
       // error: the noise of two samples a spacing apart, the join's (4 join / spacing), and
       // the road's own slope between the samples, which drives the wheel through the tyre's
-      // damping over each step (a new stretch of road per step: white in the step).
+      // damping over each step (a new stretch of road per step: white in the step). That one
+      // at the typical roughness, as the lasers' road measurement has it: a sharp feature is
+      // the join's, and a spike taken out of the map is no roughness of the road.
       u.road_sigma_m[w] = std::sqrt(sl * sl + j * j);
       const double map_rate_sigma = std::sqrt(2.0 * sl * sl + 16.0 * j * j) / spacing * std::abs(v);
-      u.road_rate_sigma_mps[w] = std::hypot(map_rate_sigma, between_rate_sigma);
+      u.road_rate_sigma_mps[w] = std::hypot(map_rate_sigma, typical_rate_sigma);
       u.unmapped_road_sigma_m[w] = between_sigma;
       continue;
     }
