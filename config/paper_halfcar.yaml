@@ -51,6 +51,7 @@ sensors:
   speed_rate_hz: 5.0
   speed_latency_s: 0.1                    # GPS speed arrives this long after its sample instant
   laser_time_offset_s: 0.0                # laser clock minus IMU clock (calibration output)
+  imu_pitch_deg: 0.0                      # IMU case pitched against the body, nose down + (calibration output)
   # Datasheet figures of the sensors: the Kalman filter's noise model (mode kalman).
   accel_noise_density_mps2_per_rthz: 0.00245  # every accelerometer: ADXL327, 250 ug/rtHz
   accel_bias_sigma_mps2: 0.05             # zero-g offset at switch-on, 1 sigma (ADXL327: +-50 mg)

@@ -155,6 +155,7 @@ void read_sensors(MapReader r, SensorParams* s) {
   r.read("speed_rate_hz", &s->speed_rate_hz);
   r.read("speed_latency_s", &s->speed_latency_s);
   r.read("laser_time_offset_s", &s->laser_time_offset_s);
+  r.read("imu_pitch_deg", &s->imu_pitch_deg);
   r.read("accel_noise_density_mps2_per_rthz", &s->accel_noise_density_mps2_per_rthz);
   r.read("accel_bias_sigma_mps2", &s->accel_bias_sigma_mps2);
   r.read("accel_bias_drift_mps2_per_rts", &s->accel_bias_drift_mps2_per_rts);
@@ -288,6 +289,7 @@ std::string to_yaml(const SystemConfig& c, const std::string& extra_comment) {
     << "  speed_rate_hz: " << s.speed_rate_hz << "\n"
     << "  speed_latency_s: " << s.speed_latency_s << "\n"
     << "  laser_time_offset_s: " << s.laser_time_offset_s << "\n"
+    << "  imu_pitch_deg: " << s.imu_pitch_deg << "\n"
     << "  accel_noise_density_mps2_per_rthz: " << s.accel_noise_density_mps2_per_rthz << "\n"
     << "  accel_bias_sigma_mps2: " << s.accel_bias_sigma_mps2 << "\n"
     << "  accel_bias_drift_mps2_per_rts: " << s.accel_bias_drift_mps2_per_rts << "\n"

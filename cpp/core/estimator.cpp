@@ -41,6 +41,8 @@ Estimator::Estimator(const SystemConfig& c)
       laser_backwards_(c.lasers.size(), 0) {
   for (const LaserParams& l : c.lasers) mounts_.push_back(LaserMount::from_params(l, c.vehicle));
   if (c.estimator.mode == EstimatorMode::kKalman) kalman_ = std::make_unique<KalmanEstimator>(c);
+  imu_cos_ = std::cos(c.sensors.imu_pitch_deg * M_PI / 180.0);
+  imu_sin_ = std::sin(c.sensors.imu_pitch_deg * M_PI / 180.0);
   // Corners: (l_r f_front + l_f f_rear) / wb is the CG's specific force (the pitch acceleration
   // cancels); with equal sensors its variance is (l_r^2 + l_f^2) / wb^2 / 2 of one sensor's.
   const double lf = c.vehicle.cg_to_front_axle_m, lr = c.vehicle.cg_to_rear_axle_m(), wb = c.vehicle.wheelbase_m;
@@ -85,7 +87,12 @@ void Estimator::restart(int64_t utime) {
   track_cursor_ = 0;
 }
 
-InputResult Estimator::add_imu(const ImuSample& s) {
+InputResult Estimator::add_imu(const ImuSample& in_imu_axes) {
+  // A case pitched nose down by m reads f_x cos m - f_z sin m along its x axis and
+  // f_x sin m + f_z cos m along its z axis: turned back, every mode sees the body's axes.
+  ImuSample s = in_imu_axes;
+  s.accel_mps2[0] = imu_cos_ * in_imu_axes.accel_mps2[0] + imu_sin_ * in_imu_axes.accel_mps2[2];
+  s.accel_mps2[2] = -imu_sin_ * in_imu_axes.accel_mps2[0] + imu_cos_ * in_imu_axes.accel_mps2[2];
   if (kalman_) return kalman_->add_imu(s);
   if (!within(s.accel_mps2, kMaxAccelMps2) || !within(s.gyro_radps, kMaxRateRadps) || !sane_utime(s.utime))
     return InputResult::kInvalid;

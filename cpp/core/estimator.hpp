@@ -63,6 +63,7 @@ class Estimator {
  public:
   explicit Estimator(const SystemConfig& config);
 
+  // The IMU's readings in its own axes; sensors.imu_pitch_deg turns them into the body's.
   InputResult add_imu(const ImuSample& s);
   InputResult add_corner_accel(const CornerAccelSample& s);
   InputResult add_speed(const SpeedSample& s);
@@ -124,6 +125,8 @@ class Estimator {
   SystemConfig config_;
   std::unique_ptr<KalmanEstimator> kalman_;
   bool paper_;
+  // The IMU's mounting pitch (sensors.imu_pitch_deg) as a rotation of its accelerations.
+  double imu_cos_ = 1.0, imu_sin_ = 0.0;
   int64_t period_us_;
   std::vector<LaserMount> mounts_;
   double corner_weight_;  // weight of the corners' CG estimate against the IMU's (equal sensors)

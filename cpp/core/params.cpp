@@ -85,6 +85,8 @@ std::string validate(const SystemConfig& c) {
   if (!(v.tyre_damping_nspm >= 0.0)) return "vehicle.tyre_damping_nspm must be >= 0";
   if (!(v.cg_height_sigma_m >= 0.0)) return "vehicle.cg_height_sigma_m must be >= 0 (0: the CG height is known exactly)";
   if (c.sensors.speed_latency_s < 0.0) return "sensors.speed_latency_s must be >= 0";
+  if (!(std::abs(c.sensors.imu_pitch_deg) <= 45.0))
+    return "sensors.imu_pitch_deg must be within +-45 deg (the IMU's z axis up, its x axis forward)";
   if (!(c.estimator.accel_bias_outlier_probability >= 0.0 && c.estimator.accel_bias_outlier_probability < 1.0))
     return "estimator.accel_bias_outlier_probability must be in [0, 1) (0: no wide component)";
   if (c.estimator.reorder_window_s < 0.25)

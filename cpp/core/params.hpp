@@ -56,6 +56,9 @@ struct SensorParams {
   double speed_rate_hz = 5.0;
   double speed_latency_s = 0.1;
   double laser_time_offset_s = 0.0;
+  // The IMU's case pitched against the body (nose down positive, deg): its accelerations are
+  // turned into the body's axes by this before anything uses them (roadprofile-calibrate --imu).
+  double imu_pitch_deg = 0.0;
   // What the sensors' datasheets say (the Kalman filter's noise model; no tuning constants).
   double accel_noise_density_mps2_per_rthz = 0.00245;  // every accelerometer (one-sided density)
   double accel_bias_sigma_mps2 = 0.05;                 // zero-g offset at switch-on (1 sigma)

@@ -371,6 +371,57 @@ TEST(KalmanEstimator, ChannelsWithTheirOwnLatencyLoseNoSample) {
 namespace roadprofile {
 namespace {
 
+TEST(Estimator, AnImuPitchedOnItsMountIsTurnedIntoTheBodysAxesByTheConfig) {
+  // The IMU's case pitched 2 deg nose down on its mount: its x axis reads f_x cos m - f_z sin m
+  // and its z axis f_x sin m + f_z cos m. With sensors.imu_pitch_deg saying so, every mode sees
+  // the body's axes: the same points as a level IMU, to rounding, through a braking (where the
+  // x axis would take g sin m and the z axis a_x sin m).
+  for (EstimatorMode mode : {EstimatorMode::kKalman, EstimatorMode::kComplementary}) {
+    SystemConfig level = kalman_config();
+    level.estimator.mode = mode;
+    const auto d = test::drive(level, test::sine_road(0.005, 5.0, 10.0), 12.0, 8.0, {}, 0.02, 1, test::Braking{4.0, 3.0});
+    const double m = 2.0 * M_PI / 180.0;
+    auto pitched = d;
+    for (test::DriveSample& k : pitched) {
+      const double fx = k.imu.accel_mps2[0], fz = k.imu.accel_mps2[2];
+      k.imu.accel_mps2[0] = fx * std::cos(m) - fz * std::sin(m);
+      k.imu.accel_mps2[2] = fx * std::sin(m) + fz * std::cos(m);
+    }
+    SystemConfig told = level;
+    told.sensors.imu_pitch_deg = 2.0;
+    // In time order, each mode's points (the complementary mode's come with the laser sample).
+    auto points = [](const SystemConfig& cfg, const std::vector<test::DriveSample>& drive) {
+      Estimator est(cfg);
+      std::vector<ProfilePoint> out;
+      ProfilePoint p;
+      for (const test::DriveSample& k : drive) {
+        est.add_imu(k.imu);
+        est.add_corner_accel(k.corner);
+        if (k.gps) est.add_speed(k.speed);
+        for (const LaserSample& l : k.lasers)
+          if (est.add_laser(l, &p) == InputResult::kAccepted && !est.deferred_output()) out.push_back(p);
+        while (est.next_point(&p)) out.push_back(p);
+      }
+      est.flush();
+      while (est.next_point(&p)) out.push_back(p);
+      return out;
+    };
+    const auto pa = points(level, d), pb = points(told, pitched), pc = points(level, pitched);
+    ASSERT_EQ(pa.size(), pb.size());
+    ASSERT_GT(pa.size(), 2000u);
+    double worst = 0.0, worst_untold = 0.0;
+    for (size_t i = 0; i < pa.size(); ++i) {
+      ASSERT_EQ(pa[i].valid, pb[i].valid);
+      if (!pa[i].valid) continue;
+      worst = std::max(worst, std::abs(pb[i].height_m - pa[i].height_m));
+      if (i < pc.size() && pc[i].valid) worst_untold = std::max(worst_untold, std::abs(pc[i].height_m - pa[i].height_m));
+    }
+    EXPECT_LT(worst, 1e-9) << to_string(mode);
+    // Not told, the pitched IMU moves the profile: the test can fail.
+    EXPECT_GT(worst_untold, 1e-4) << to_string(mode);
+  }
+}
+
 TEST(KalmanEstimator, DistanceGoesOnAcrossAForwardClockJump) {
   // Every channel's clock jumps 1 h forward in mid-drive (the sensors' clock was reset, the
   // car drove on): the distance goes on from where it was, not 50 km on, and the points are
