@@ -61,7 +61,7 @@ add_executable(roadprofile-estimator estimator/main.cpp)
 target_link_libraries(roadprofile-estimator PRIVATE rp_estimator_node rp_config lcm CLI11::CLI11 PkgConfig::SYSTEMD)
 
 # Calibration of laser geometry (Ceres, OpenCV for the coarse alignment).
-add_library(rp_calibrate STATIC calibrate/calibration_data.cpp calibrate/calibrator.cpp)
+add_library(rp_calibrate STATIC calibrate/calibration_data.cpp calibrate/calibrator.cpp calibrate/imu_mount.cpp)
 target_link_libraries(rp_calibrate PUBLIC rp_core rp_config rp_estimator_node Ceres::ceres OpenCV::core_imgproc lcm)
 add_executable(roadprofile-calibrate calibrate/main.cpp)
 target_link_libraries(roadprofile-calibrate PRIVATE rp_calibrate rp_config CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "calibrate/calibrator.hpp"
+#include "calibrate/imu_mount.hpp"
 #include "calibrate/laser2_residual.hpp"
 #include "config/config_loader.hpp"
 #include "estimator/command_line.hpp"
@@ -26,7 +27,11 @@ namespace {
 const char* kAbout = R"(Finds the geometry of a laser (by default the config's second) that makes its compensated profile
 agree with the reference laser's (the first), which sees the same road a moment earlier or later.
 Give one or more logs of driving over a bump; passes at different speeds also determine the time
-offset between the laser stream and the IMU.)";
+offset between the laser stream and the IMU.
+
+With --imu: finds instead the IMU's mounting pitch against the body (sensors.imu_pitch_deg), from
+its z axis against the corner accelerometers while the car accelerates or brakes, and, when a log
+holds a standstill of 2 s or more on level ground, the x accelerometer's offset in body axes.)";
 
 const char* kFooter = R"(
 The calibrated config is the input config with only the solved values and their 1-sigma changed
@@ -35,11 +40,93 @@ be an input.
 
 Exit codes: 0 calibrated; 1 an output could not be written (one line names it and why); 2 refused
 (one line says why: no bump, a standing car, a laser invalid throughout, too few samples, no
-convergence, an unreadable log, an output that is an input) or bad arguments.)";
+convergence, with --imu too little longitudinal acceleration or no corner accelerometers, an
+unreadable log, an output that is an input) or bad arguments.)";
 
 int refuse(const std::string& why) {
   std::cerr << "roadprofile-calibrate: refused: " << why << "\n";
   return 2;
+}
+
+// All or nothing: every output's temporary file first (an unwritable folder fails here, before
+// anything is written), then the contents, then the renames. 0, or 1 with one line on stderr.
+int write_all(const std::vector<std::pair<std::string, std::string>>& files) {
+  std::vector<std::unique_ptr<OutputFile>> outs;
+  for (const auto& f : files) {
+    outs.push_back(std::make_unique<OutputFile>(f.first));
+    if (!outs.back()->ok()) {
+      std::cerr << "roadprofile-calibrate: " << outs.back()->error() << "\n";
+      return 1;
+    }
+  }
+  for (size_t i = 0; i < files.size(); ++i) {
+    if (const std::string problem = write_text_to(*outs[i], files[i].second); !problem.empty()) {
+      std::cerr << "roadprofile-calibrate: " << problem << "\n";
+      return 1;
+    }
+  }
+  for (auto& o : outs) {
+    if (!o->commit()) {
+      std::cerr << "roadprofile-calibrate: " << o->error() << "\n";
+      return 1;
+    }
+  }
+  return 0;
+}
+
+// --imu: the IMU's mounting pitch (calibrate/imu_mount.hpp).
+int calibrate_imu(const SystemConfig& config, const std::string& config_source, const std::vector<std::string>& logs,
+                  const std::string& out_config, const std::string& summary_path, const std::string& json_path,
+                  const std::string& csv_path, bool quiet) {
+  if (!csv_path.empty()) return refuse("--csv is the laser calibration's profiles: --imu has none");
+  std::vector<ImuMountData> data;
+  for (size_t i = 0; i < logs.size(); ++i) {
+    if (!quiet) std::fprintf(stderr, "[%zu/%zu] reading %s\n", i + 1, logs.size(), logs[i].c_str());
+    try {
+      data.push_back(read_imu_mount_data(config, logs[i]));
+    } catch (const std::exception& e) {
+      return refuse(e.what());
+    }
+    if (data.back().damaged_at_byte >= 0)
+      std::fprintf(stderr, "roadprofile-calibrate: warning: %s is truncated or damaged at byte %ld; using what comes before\n",
+                   logs[i].c_str(), data.back().damaged_at_byte);
+  }
+  const ImuMountResult r = solve_imu_mount(config, data);
+  if (!r.ok) return refuse(r.refusal);
+  const std::string text = imu_summary(r, config.sensors.imu_pitch_deg);
+  std::string config_text;
+  try {
+    config_text = imu_calibrated_config_text(config_source, r);
+  } catch (const ConfigError& e) {
+    return refuse(e.what());
+  }
+  std::string comment = "# IMU mounting calibrated by roadprofile-calibrate --imu from";
+  for (const std::string& l : logs) comment += " " + l;
+  comment += "\n";
+  {
+    std::istringstream lines(text);
+    for (std::string l; std::getline(lines, l);) comment += "#   " + l + "\n";
+  }
+  std::vector<std::pair<std::string, std::string>> files = {{out_config, comment + config_text}};
+  if (!summary_path.empty()) files.emplace_back(summary_path, text);
+  if (!json_path.empty()) {
+    nlohmann::json j;
+    j["imu_pitch_rad"] = r.pitch_rad;
+    j["imu_pitch_sigma_rad"] = r.sigma_rad;
+    j["excitation_mps2"] = r.excitation_mps2;
+    j["residual_rms_mps2"] = r.residual_rms_mps2;
+    j["residual_ratio"] = r.residual_ratio;
+    j["samples"] = r.samples;
+    j["standstill_s"] = r.have_standstill ? r.standstill_s : 0.0;
+    if (r.have_standstill) {
+      j["accel_x_offset_mps2"] = r.accel_x_offset_mps2;
+      j["accel_x_offset_sigma_mps2"] = r.accel_x_offset_sigma_mps2;
+    }
+    files.emplace_back(json_path, j.dump(1) + "\n");
+  }
+  if (int code = write_all(files); code != 0) return code;
+  std::cout << text << "calibrated config: " << out_config << "\n";
+  return 0;
 }
 
 }  // namespace
@@ -53,7 +140,8 @@ int main(int argc, char** argv) {
   CLI::App app{kAbout, "roadprofile-calibrate"};
   app.footer(kFooter);
   add_version(app, "roadprofile-calibrate");
-  app.add_option("logs", logs, "logs of drives over a bump (LCM logs of the car's sensors)")->type_name("LOG");
+  app.add_option("logs", logs, "logs of drives over a bump, or with --imu of drives that accelerate or brake\n"
+                               "(LCM logs of the car's sensors)")->type_name("LOG");
   app.add_option("-c,--config", config_path, "YAML config with the nominal geometry and its uncertainties\n"
                                             "(default: paper_halfcar.yaml, installed or of this checkout)")->type_name("FILE");
   app.add_option("-o,--output", out_config, "write the calibrated config here (default: calibrated.yaml)")->type_name("FILE");
@@ -62,6 +150,9 @@ int main(int argc, char** argv) {
   app.add_option("--json", json_path, "the result as JSON (values, 1-sigma, correlation, residuals)")->type_name("FILE");
   app.add_option("--laser", laser_id, "the laser to calibrate (default: the config's second)")->type_name("ID");
   app.add_flag("--no-time-offset", no_time_offset, "never solve the time offset");
+  bool imu = false;
+  app.add_flag("--imu", imu, "calibrate the IMU's mounting pitch (and the x accelerometer's offset) instead\n"
+                             "of a laser: give drives that accelerate or brake, one starting standing");
   std::string body_estimate = "complementary";
   app.add_option("--body-estimate", body_estimate,
                  "where the body's motion at each laser-2 sample comes from: complementary (the\n"
@@ -73,7 +164,8 @@ int main(int argc, char** argv) {
   if (int code = 0; !parse_command_line(app, argc, argv, "roadprofile-calibrate", &code)) return code;
   opt.solve_time_offset = !no_time_offset;
   if (logs.empty()) {
-    std::cerr << "roadprofile-calibrate: give one or more LOG files of drives over a bump (see --help)\n";
+    std::cerr << "roadprofile-calibrate: give one or more LOG files of drives over a bump, or with --imu of drives "
+                 "that accelerate or brake (see --help)\n";
     return 2;
   }
   // No output may be one of the inputs (a failed or finished run would have replaced it).
@@ -96,6 +188,7 @@ int main(int argc, char** argv) {
     std::cerr << "roadprofile-calibrate: " << e.what() << "\n";
     return 2;
   }
+  if (imu) return calibrate_imu(config, config_source, logs, out_config, summary_path, json_path, csv_path, quiet);
   if (config.lasers.size() < 2) return refuse(config_path + " has one laser: calibration needs two");
   int laser2 = 1;
   if (!laser_id.empty()) {
@@ -182,28 +275,7 @@ int main(int argc, char** argv) {
     }
     files.emplace_back(csv_path, f.str());
   }
-  // All or nothing: every output's temporary file first (an unwritable folder fails here, before
-  // anything is written), then the contents, then the renames.
-  std::vector<std::unique_ptr<OutputFile>> outs;
-  for (const auto& f : files) {
-    outs.push_back(std::make_unique<OutputFile>(f.first));
-    if (!outs.back()->ok()) {
-      std::cerr << "roadprofile-calibrate: " << outs.back()->error() << "\n";
-      return 1;
-    }
-  }
-  for (size_t i = 0; i < files.size(); ++i) {
-    if (const std::string problem = write_text_to(*outs[i], files[i].second); !problem.empty()) {
-      std::cerr << "roadprofile-calibrate: " << problem << "\n";
-      return 1;
-    }
-  }
-  for (auto& o : outs) {
-    if (!o->commit()) {
-      std::cerr << "roadprofile-calibrate: " << o->error() << "\n";
-      return 1;
-    }
-  }
+  if (int code = write_all(files); code != 0) return code;
   std::cout << text << offset_line;
   std::cout << "calibrated config: " << out_config << "\n";
   if (!csv_path.empty()) std::cout << "profiles: " << csv_path << "\n";

@@ -131,12 +131,14 @@ void Estimator::flush_pending_imu() {
   process_inertial(pending_imu_, nullptr);
 }
 
-double Estimator::fused_accel_z_mps2(double imu_accel_z_mps2, const CornerAccelSample& corner) const {
-  const VehicleParams& v = config_.vehicle;
+double corner_cg_accel_z_mps2(const VehicleParams& v, const CornerAccelSample& corner) {
   const double f_front = 0.5 * (corner.body_mps2[0] + corner.body_mps2[1]);
   const double f_rear = 0.5 * (corner.body_mps2[2] + corner.body_mps2[3]);
-  const double f_cg = (v.cg_to_rear_axle_m() * f_front + v.cg_to_front_axle_m * f_rear) / v.wheelbase_m;
-  return corner_weight_ * f_cg + (1.0 - corner_weight_) * imu_accel_z_mps2;
+  return (v.cg_to_rear_axle_m() * f_front + v.cg_to_front_axle_m * f_rear) / v.wheelbase_m;
+}
+
+double Estimator::fused_accel_z_mps2(double imu_accel_z_mps2, const CornerAccelSample& corner) const {
+  return corner_weight_ * corner_cg_accel_z_mps2(config_.vehicle, corner) + (1.0 - corner_weight_) * imu_accel_z_mps2;
 }
 
 void Estimator::retake_with_corners(const CornerAccelSample& corner) {

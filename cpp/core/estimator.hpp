@@ -59,6 +59,10 @@ struct Preview {
   std::vector<uint8_t> valid;
 };
 
+// The body's vertical specific force at the CG from the corner sensors' pair means: the pitch
+// acceleration cancels in (l_r f_front + l_f f_rear) / wheelbase.
+double corner_cg_accel_z_mps2(const VehicleParams& v, const CornerAccelSample& corner);
+
 class Estimator {
  public:
   explicit Estimator(const SystemConfig& config);

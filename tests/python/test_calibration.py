@@ -166,3 +166,39 @@ def test_refusals_give_one_line_and_exit_code_2(bin_dir, sim_log, perturbed, tmp
     cut.write_bytes(data[: int(len(data) * 0.4)])  # ends before the bump
     assert "no bump" in refused([cut])
     assert "cannot open" in refused([tmp_path / "missing.lcmlog"])
+
+
+def test_the_imus_mounting_pitch_is_found_from_a_start_and_the_estimator_uses_it(bin_dir, root, tmp_path):
+    # GIVEN: the plant's IMU pitched 1.5 deg nose down on its mount; the car stands 10 s, then
+    # accelerates at 2 m/s^2 to 30 km/h over an ISO C road; the config says 0
+    from roadprofile import _core
+    plant = imu_pitched_plant_config(root, tmp_path, 1.5)
+    log = tmp_path / "start.lcmlog"
+    subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", str(plant), "--output", str(log),
+                    "--road", "iso-C", "--road-length-m", "150", "--speed-kph", "0", "--accel-mps2", "2",
+                    "--brake-at-s", "10", "--to-kph", "30", "--seed", "5"], check=True)
+    # WHEN: the IMU is calibrated
+    r, j = calibrate(bin_dir, root / "config" / "paper_halfcar.yaml", [log], tmp_path, "--imu")
+    # THEN: the pitch within 3 of its sigmas and within the 0.05 deg (the sigma is about
+    # 0.035 deg: the z axis against the corners over the 4 s of acceleration), and the config has it
+    assert r.returncode == 0, r.stderr
+    err_deg, sigma_deg = np.degrees(j["imu_pitch_rad"]) - 1.5, np.degrees(j["imu_pitch_sigma_rad"])
+    assert abs(err_deg) <= 3 * sigma_deg and abs(err_deg) < 0.05, (err_deg, sigma_deg)
+    assert 0.01 < sigma_deg < 0.06
+    assert j["standstill_s"] > 8.0
+    cfg = _core.read_yaml(str(tmp_path / "calibrated.yaml"))
+    assert cfg["sensors"]["imu_pitch_deg"] == pytest.approx(np.degrees(j["imu_pitch_rad"]), abs=1e-6)
+    # The x offset in body axes is the sensor's own zero-g offset now (the plant draws it with
+    # 0.05 m/s^2 of spread), not g sin(1.5 deg) = 0.257 more
+    assert abs(cfg["estimator"]["accel_x_offset_mps2"]) < 0.2
+    _core.validate_config(str(tmp_path / "calibrated.yaml"))
+
+
+def test_imu_calibration_refuses_a_drive_at_a_steady_speed(bin_dir, root, sim_log, tmp_path):
+    # A drive at one speed: the IMU's x axis hardly varies, and its pitch cannot be told
+    log = sim_log("bump30", "--road", "bump", "--speed-kph", "30")
+    r, _ = calibrate(bin_dir, root / "config" / "paper_halfcar.yaml", [log], tmp_path, "--imu")
+    assert r.returncode == 2
+    lines = [ln for ln in r.stderr.strip().splitlines() if ln.strip()]
+    assert len(lines) == 1 and "longitudinal acceleration" in lines[0], r.stderr
+    assert not (tmp_path / "calibrated.yaml").exists()
