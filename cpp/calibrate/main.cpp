@@ -48,6 +48,16 @@ int refuse(const std::string& why) {
   return 2;
 }
 
+// The calibrated config's first lines: what made it, from which logs, and its summary.
+std::string config_header(const std::string& title, const std::vector<std::string>& logs, const std::string& summary) {
+  std::string h = "# " + title + " from";
+  for (const std::string& l : logs) h += " " + l;
+  h += "\n";
+  std::istringstream lines(summary);
+  for (std::string l; std::getline(lines, l);) h += "#   " + l + "\n";
+  return h;
+}
+
 // All or nothing: every output's temporary file first (an unwritable folder fails here, before
 // anything is written), then the contents, then the renames. 0, or 1 with one line on stderr.
 int write_all(const std::vector<std::pair<std::string, std::string>>& files) {
@@ -100,14 +110,8 @@ int calibrate_imu(const SystemConfig& config, const std::string& config_source, 
   } catch (const ConfigError& e) {
     return refuse(e.what());
   }
-  std::string comment = "# IMU mounting calibrated by roadprofile-calibrate --imu from";
-  for (const std::string& l : logs) comment += " " + l;
-  comment += "\n";
-  {
-    std::istringstream lines(text);
-    for (std::string l; std::getline(lines, l);) comment += "#   " + l + "\n";
-  }
-  std::vector<std::pair<std::string, std::string>> files = {{out_config, comment + config_text}};
+  std::vector<std::pair<std::string, std::string>> files = {
+      {out_config, config_header("IMU mounting calibrated by roadprofile-calibrate --imu", logs, text) + config_text}};
   if (!summary_path.empty()) files.emplace_back(summary_path, text);
   if (!json_path.empty()) {
     nlohmann::json j;
@@ -234,14 +238,7 @@ int main(int argc, char** argv) {
   } catch (const ConfigError& e) {
     return refuse(e.what());
   }
-  std::string comment = "# Calibrated by roadprofile-calibrate from";
-  for (const std::string& l : logs) comment += " " + l;
-  comment += "\n";
-  {
-    std::istringstream lines(text + offset_line);
-    for (std::string l; std::getline(lines, l);) comment += "#   " + l + "\n";
-  }
-  config_text = comment + config_text;
+  config_text = config_header("Calibrated by roadprofile-calibrate", logs, text + offset_line) + config_text;
   std::vector<std::pair<std::string, std::string>> files = {{out_config, config_text}};
   if (!summary_path.empty()) files.emplace_back(summary_path, text + offset_line);
   if (!json_path.empty()) {
