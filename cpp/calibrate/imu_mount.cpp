@@ -168,9 +168,11 @@ ImuMountResult solve_imu_mount(const SystemConfig& c, const std::vector<ImuMount
     const double u = b.t / kKnotS;
     const int k0 = std::min(static_cast<int>(std::floor(u)), knots[b.log] - 2);
     const double f = u - k0;
-    const double e = b.y - p(0) * b.x - (1.0 - f) * p(1 + first_knot[b.log] + k0) - f * p(1 + first_knot[b.log] + k0 + 1);
+    const double drift_part = (1.0 - f) * p(1 + first_knot[b.log] + k0) + f * p(1 + first_knot[b.log] + k0 + 1);
+    const double e = b.y - p(0) * b.x - drift_part;
     chi2 += e * e / (bin_sigma[i] * bin_sigma[i]);
     sum2 += e * e;
+    r.readings.push_back({b.log, b.t, b.x, b.y, drift_part});
   }
   r.samples = bins.size();
   r.residual_rms_mps2 = std::sqrt(sum2 / static_cast<double>(bins.size()));

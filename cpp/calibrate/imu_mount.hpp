@@ -40,6 +40,11 @@ struct ImuMountResult {
   double accel_x_offset_sigma_mps2 = 0.0;
   double residual_rms_mps2 = 0.0, residual_ratio = 0.0;  // against the noise the datasheet gives
   size_t samples = 0;
+  // What the fit saw, per reading (a mean over 0.1 s): which log, its time from the log's
+  // first sample, the IMU's x axis, its z axis less the corners, and the fitted offsets'
+  // difference D (the fit is pitch_rad x + D).
+  struct Reading { size_t log; double t_s, x_mps2, y_mps2, d_mps2; };
+  std::vector<Reading> readings;
 };
 
 // Reads the IMU, corner and speed channels of one log. Throws std::runtime_error with a one-line

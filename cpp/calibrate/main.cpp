@@ -88,7 +88,6 @@ int write_all(const std::vector<std::pair<std::string, std::string>>& files) {
 int calibrate_imu(const SystemConfig& config, const std::string& config_source, const std::vector<std::string>& logs,
                   const std::string& out_config, const std::string& summary_path, const std::string& json_path,
                   const std::string& csv_path, bool quiet) {
-  if (!csv_path.empty()) return refuse("--csv is the laser calibration's profiles: --imu has none");
   std::vector<ImuMountData> data;
   for (size_t i = 0; i < logs.size(); ++i) {
     if (!quiet) std::fprintf(stderr, "[%zu/%zu] reading %s\n", i + 1, logs.size(), logs[i].c_str());
@@ -128,8 +127,17 @@ int calibrate_imu(const SystemConfig& config, const std::string& config_source, 
     }
     files.emplace_back(json_path, j.dump(1) + "\n");
   }
+  if (!csv_path.empty()) {
+    std::ostringstream f;
+    f.precision(9);
+    f << "log,t_s,imu_x_mps2,z_less_corners_mps2,offsets_difference_mps2,pitch_rad\n";
+    for (const ImuMountResult::Reading& k : r.readings)
+      f << k.log << "," << k.t_s << "," << k.x_mps2 << "," << k.y_mps2 << "," << k.d_mps2 << "," << r.pitch_rad << "\n";
+    files.emplace_back(csv_path, f.str());
+  }
   if (int code = write_all(files); code != 0) return code;
   std::cout << text << "calibrated config: " << out_config << "\n";
+  if (!csv_path.empty()) std::cout << "readings: " << csv_path << "\n";
   return 0;
 }
 
@@ -150,7 +158,8 @@ int main(int argc, char** argv) {
                                             "(default: paper_halfcar.yaml, installed or of this checkout)")->type_name("FILE");
   app.add_option("-o,--output", out_config, "write the calibrated config here (default: calibrated.yaml)")->type_name("FILE");
   app.add_option("--summary", summary_path, "also write the summary here")->type_name("FILE");
-  app.add_option("--csv", csv_path, "profiles before/after, for `roadprofile plot-calibration`")->type_name("FILE");
+  app.add_option("--csv", csv_path, "profiles before/after (with --imu: the readings fitted), for\n"
+                                    "`roadprofile plot-calibration`")->type_name("FILE");
   app.add_option("--json", json_path, "the result as JSON (values, 1-sigma, correlation, residuals)")->type_name("FILE");
   app.add_option("--laser", laser_id, "the laser to calibrate (default: the config's second)")->type_name("ID");
   app.add_flag("--no-time-offset", no_time_offset, "never solve the time offset");

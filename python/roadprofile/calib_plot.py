@@ -1,5 +1,6 @@
 """`roadprofile plot-calibration CSV`: both lasers' profiles before and after calibration, and the
-residuals, from the CSV that roadprofile-calibrate --csv writes."""
+residuals, from the CSV that roadprofile-calibrate --csv writes; with `--imu --csv`, what the
+IMU's mounting pitch was fitted to."""
 
 from __future__ import annotations
 
@@ -27,20 +28,24 @@ def run(args) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     need = ("pass", "kind", "x_m", "height_m")
+    imu = ("log", "t_s", "imu_x_mps2", "z_less_corners_mps2", "offsets_difference_mps2", "pitch_rad")
     try:
         import warnings
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # an empty file: said below in one line
             data = np.genfromtxt(args.csv, delimiter=",", names=True, dtype=None, encoding="utf-8")
-        if data.dtype.names is None or not set(need) <= set(data.dtype.names) or data.size == 0:
+        names = set(data.dtype.names or ())
+        if data.size == 0 or not (set(need) <= names or set(imu) <= names):
             raise ValueError("not a calibration CSV (roadprofile-calibrate --csv writes one: a header "
-                             f"{','.join(need)} and rows)")
+                             f"{','.join(need)}, or with --imu {','.join(imu)}, and rows)")
         data = np.atleast_1d(data)
     except (OSError, ValueError, IndexError) as exc:
         msg = str(exc) if "calibration CSV" in str(exc) else (exc.strerror if isinstance(exc, OSError) and exc.strerror
                                                               else "not a calibration CSV (empty or unreadable)")
         print(f"roadprofile plot-calibration: error: {args.csv}: {msg}", file=sys.stderr)
         return 2
+    if set(imu) <= set(data.dtype.names):
+        return _plot_imu(args, data, plt)
     passes = sorted(set(int(p) for p in data["pass"]))
     fig, axes = plt.subplots(2, len(passes), figsize=(6 * len(passes), 7), squeeze=False)
     for j, k in enumerate(passes):
@@ -68,6 +73,36 @@ def run(args) -> int:
         axr.set_ylabel("laser 2 minus laser 1 [mm]")
         axr.set_xlabel("distance along the path [m]")
     fig.suptitle("Laser calibration: laser 2's profile against laser 1's, before and after")
+    fig.tight_layout()
+    out = args.output or args.csv.rsplit(".", 1)[0] + ".png"
+    from roadprofile.outputs import save_figure
+    save_figure(fig, out, dpi=120)
+    print(out)
+    return 0
+
+
+def _plot_imu(args, data, plt) -> int:
+    """The IMU's z axis less the corners against its x axis: the slope is the mount's pitch."""
+    m = float(data["pitch_rad"][0])
+    y = data["z_less_corners_mps2"] - data["offsets_difference_mps2"]
+    fig, (ax_t, ax_s) = plt.subplots(2, 1, figsize=(10, 8))
+    for k in sorted(set(int(v) for v in data["log"])):
+        sel = data["log"] == k
+        ax_t.plot(data["t_s"][sel], data["imu_x_mps2"][sel], "-", lw=1, label=f"log {k + 1}: IMU x axis")
+        ax_t.plot(data["t_s"][sel], 100.0 * y[sel], ".", ms=2,
+                  label=f"log {k + 1}: z axis less the corners, less the offsets' drift, times 100")
+    ax_t.set_xlabel("time from the log's start [s]")
+    ax_t.set_ylabel("[m/s^2]")
+    ax_t.grid(alpha=0.3)
+    ax_t.legend(fontsize=8)
+    ax_s.plot(data["imu_x_mps2"], 1e3 * y, ".", ms=3, alpha=0.6, label="readings (0.1 s means)")
+    xs = np.linspace(float(np.min(data["imu_x_mps2"])), float(np.max(data["imu_x_mps2"])), 2)
+    ax_s.plot(xs, 1e3 * m * xs, "r-", lw=2, label=f"fit: slope = mount pitch {np.degrees(m):.3f} deg")
+    ax_s.set_xlabel("IMU x axis [m/s^2]")
+    ax_s.set_ylabel("z less corners, less drift [mm/s^2]")
+    ax_s.grid(alpha=0.3)
+    ax_s.legend(fontsize=8)
+    fig.suptitle("IMU mounting pitch: its z axis reads m times the longitudinal specific force")
     fig.tight_layout()
     out = args.output or args.csv.rsplit(".", 1)[0] + ".png"
     from roadprofile.outputs import save_figure

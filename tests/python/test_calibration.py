@@ -202,3 +202,25 @@ def test_imu_calibration_refuses_a_drive_at_a_steady_speed(bin_dir, root, sim_lo
     lines = [ln for ln in r.stderr.strip().splitlines() if ln.strip()]
     assert len(lines) == 1 and "longitudinal acceleration" in lines[0], r.stderr
     assert not (tmp_path / "calibrated.yaml").exists()
+
+
+def test_the_imu_calibrations_readings_are_plotted(bin_dir, root, tmp_path):
+    # GIVEN: the readings an IMU calibration fitted (--csv), of a start with the IMU pitched 1 deg
+    plant = imu_pitched_plant_config(root, tmp_path, 1.0)
+    log = tmp_path / "start.lcmlog"
+    subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", str(plant), "--output", str(log),
+                    "--road", "flat", "--speed-kph", "0", "--accel-mps2", "2", "--brake-at-s", "3", "--to-kph", "30",
+                    "--duration-s", "12", "--seed", "2"], check=True)
+    csv = tmp_path / "imu.csv"
+    r, j = calibrate(bin_dir, root / "config" / "paper_halfcar.yaml", [log], tmp_path, "--imu", "--csv", str(csv))
+    assert r.returncode == 0, r.stderr
+    rows = np.genfromtxt(csv, delimiter=",", names=True)
+    # THEN: the readings' slope (z less the corners and the drift, against x) is the solved pitch
+    y = rows["z_less_corners_mps2"] - rows["offsets_difference_mps2"]
+    assert np.polyfit(rows["imu_x_mps2"], y, 1)[0] == pytest.approx(j["imu_pitch_rad"], abs=2e-4)
+    # WHEN/THEN: the plot is made from them
+    png = tmp_path / "imu.png"
+    p = subprocess.run([sys.executable, "-m", "roadprofile.cli", "plot-calibration", str(csv), "-o", str(png)],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert png.stat().st_size > 20_000
