@@ -120,7 +120,10 @@ ImuMountResult solve_imu_mount(const SystemConfig& c, const std::vector<ImuMount
   }
   for (Bin& b : bins) { b.t /= b.n; b.x /= b.n; b.y /= b.n; }
   if (bins.size() < kMinBins) {
-    r.refusal = "the logs hold " + std::to_string(bins.size() * kBinS) + " s of IMU and corner data: drive longer";
+    char b[160];
+    std::snprintf(b, sizeof b, "the logs hold %.1f s of IMU and corner data (%.0f s at least): drive longer",
+                  static_cast<double>(bins.size()) * kBinS, static_cast<double>(kMinBins) * kBinS);
+    r.refusal = b;
     return r;
   }
 
