@@ -12,6 +12,7 @@
 
 #include "config/config_loader.hpp"
 #include "config/yaml_edit.hpp"
+#include "core/corner_resampler.hpp"
 #include "core/estimator.hpp"
 #include "estimator/log_file_check.hpp"
 #include "estimator/message_codec.hpp"
@@ -60,13 +61,19 @@ ImuMountData read_imu_mount_data(const SystemConfig& c, const std::string& path)
   auto by_time = [](const auto& a, const auto& b) { return a.utime < b.utime; };
   std::stable_sort(imu.begin(), imu.end(), by_time);
   std::stable_sort(corners.begin(), corners.end(), by_time);
-  // Each IMU sample with the corner sample of its instant.
+  // Each IMU sample with the corner readings at its instant, interpolated as the estimator does
+  // (the sensors need not be synchronised).
+  CornerResampler resampler(2 * static_cast<int64_t>(std::llround(1e6 / c.sensors.rate_hz)));
   size_t j = 0;
+  int64_t newest = INT64_MIN;
   for (const ImuSample& s : imu) {
-    while (j < corners.size() && corners[j].utime < s.utime) ++j;
-    if (j == corners.size()) break;
-    if (corners[j].utime != s.utime) continue;
-    const double cz = corner_cg_accel_z_mps2(c.vehicle, corners[j]);
+    while (j < corners.size() && newest < s.utime) {
+      resampler.push(corners[j]);
+      newest = corners[j++].utime;
+    }
+    CornerAccelSample at;
+    if (!resampler.at(s.utime, &at)) continue;
+    const double cz = corner_cg_accel_z_mps2(c.vehicle, at);
     if (!std::isfinite(s.accel_mps2[0]) || !std::isfinite(s.accel_mps2[2]) || !std::isfinite(cz)) continue;
     out.t_s.push_back(static_cast<double>(s.utime) * 1e-6);
     out.imu_x.push_back(s.accel_mps2[0]);

@@ -224,3 +224,33 @@ def test_the_imu_calibrations_readings_are_plotted(bin_dir, root, tmp_path):
                        capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     assert png.stat().st_size > 20_000
+
+
+def test_the_imu_calibration_takes_corners_that_sample_between_the_imus_instants(bin_dir, root, tmp_path):
+    # GIVEN: a start with the IMU pitched 1.5 deg, and the same log with the corner accelerometers
+    # stamped half a sample period later (another node, its own phase)
+    plant = imu_pitched_plant_config(root, tmp_path, 1.5)
+    log = tmp_path / "start.lcmlog"
+    subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", str(plant), "--output", str(log),
+                    "--road", "flat", "--speed-kph", "0", "--accel-mps2", "2", "--brake-at-s", "3", "--to-kph", "30",
+                    "--duration-s", "12", "--seed", "4"], check=True)
+    shifted = tmp_path / "shifted.lcmlog"
+    out = lcm.EventLog(str(shifted), "w", overwrite=True)
+    for ev in lcm.EventLog(str(log), "r"):
+        data = ev.data
+        if ev.channel == "CORNER_ACCEL":
+            m = decode_any(data)
+            m.utime += 2500
+            data = m.encode()
+        out.write_event(ev.timestamp, ev.channel, data)
+    out.close()
+    cfg = root / "config" / "paper_halfcar.yaml"
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    r0, j0 = calibrate(bin_dir, cfg, [log], tmp_path / "a", "--imu")
+    r1, j1 = calibrate(bin_dir, cfg, [shifted], tmp_path / "b", "--imu")
+    # THEN: both calibrate, to the same pitch within its sigma (the corners interpolated to the
+    # IMU's instants, as the estimator takes them)
+    assert r0.returncode == 0 and r1.returncode == 0, (r0.stderr, r1.stderr)
+    assert abs(j1["imu_pitch_rad"] - j0["imu_pitch_rad"]) < j0["imu_pitch_sigma_rad"]
+    assert abs(np.degrees(j1["imu_pitch_rad"]) - 1.5) < 3 * np.degrees(j1["imu_pitch_sigma_rad"])
