@@ -96,6 +96,15 @@ SCENARIOS = {
                                                            dict(position_drift_10m_cm=4),
                                                            {}, {"accel_x_offset_mps2": -0.17115},
                                                            {"imu_pitch_misalignment_deg": 1.0}),
+    # The same IMU while braking at 3 m/s^2, where its z axis reads a_x sin(1 deg) = 0.05 m/s^2:
+    # with only the x offset calibrated, and with the mount's pitch in the config
+    # (sensors.imu_pitch_deg, what roadprofile-calibrate --imu writes). No target.
+    "braking 3 m/s^2, IMU pitched 1 deg, offset calibrated": (
+        ["--road", "bump", "--speed-kph", "40", "--brake-mps2", "3", "--brake-at-s", "1.5"], BUMP, {},
+        {}, {"estimator.accel_x_offset_mps2": -0.17115}, {"imu_pitch_misalignment_deg": 1.0}),
+    "braking 3 m/s^2, IMU pitched 1 deg, pitch in the config": (
+        ["--road", "bump", "--speed-kph", "40", "--brake-mps2", "3", "--brake-at-s", "1.5"], BUMP, {},
+        {}, {"sensors.imu_pitch_deg": 1.0}, {"imu_pitch_misalignment_deg": 1.0}),
     # Robustness: the estimator starts while the car stands (5 s), as after switching on in a real
     # car, then the car accelerates at 2 m/s^2 to 30 km/h: the 30 km/h targets.
     "bump 30 km/h from standing": (["--road", "bump", "--speed-kph", "0", "--accel-mps2", "2", "--brake-at-s", "5",
