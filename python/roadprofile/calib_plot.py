@@ -73,12 +73,7 @@ def run(args) -> int:
         axr.set_ylabel("laser 2 minus laser 1 [mm]")
         axr.set_xlabel("distance along the path [m]")
     fig.suptitle("Laser calibration: laser 2's profile against laser 1's, before and after")
-    fig.tight_layout()
-    out = args.output or args.csv.rsplit(".", 1)[0] + ".png"
-    from roadprofile.outputs import save_figure
-    save_figure(fig, out, dpi=120)
-    print(out)
-    return 0
+    return _save(fig, args)
 
 
 def _plot_imu(args, data, plt) -> int:
@@ -103,6 +98,10 @@ def _plot_imu(args, data, plt) -> int:
     ax_s.grid(alpha=0.3)
     ax_s.legend(fontsize=8)
     fig.suptitle("IMU mounting pitch: its z axis reads m times the longitudinal specific force")
+    return _save(fig, args)
+
+
+def _save(fig, args) -> int:
     fig.tight_layout()
     out = args.output or args.csv.rsplit(".", 1)[0] + ".png"
     from roadprofile.outputs import save_figure

@@ -168,15 +168,22 @@ def test_refusals_give_one_line_and_exit_code_2(bin_dir, sim_log, perturbed, tmp
     assert "cannot open" in refused([tmp_path / "missing.lcmlog"])
 
 
+def _start(root, tmp_path, imu_pitch_deg, seed, *road):
+    """A log of a start: the plant's IMU pitched on its mount, the car standing, then 2 m/s^2 to
+    30 km/h (by default 3 s standing on flat road, 12 s in all)."""
+    plant = imu_pitched_plant_config(root, tmp_path, imu_pitch_deg)
+    log = tmp_path / "start.lcmlog"
+    args = list(road) or ["--road", "flat", "--brake-at-s", "3", "--duration-s", "12"]
+    subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", str(plant), "--output", str(log),
+                    "--speed-kph", "0", "--accel-mps2", "2", "--to-kph", "30", "--seed", str(seed), *args], check=True)
+    return log
+
+
 def test_the_imus_mounting_pitch_is_found_from_a_start_and_the_estimator_uses_it(bin_dir, root, tmp_path):
     # GIVEN: the plant's IMU pitched 1.5 deg nose down on its mount; the car stands 10 s, then
     # accelerates at 2 m/s^2 to 30 km/h over an ISO C road; the config says 0
     from roadprofile import _core
-    plant = imu_pitched_plant_config(root, tmp_path, 1.5)
-    log = tmp_path / "start.lcmlog"
-    subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", str(plant), "--output", str(log),
-                    "--road", "iso-C", "--road-length-m", "150", "--speed-kph", "0", "--accel-mps2", "2",
-                    "--brake-at-s", "10", "--to-kph", "30", "--seed", "5"], check=True)
+    log = _start(root, tmp_path, 1.5, 5, "--road", "iso-C", "--road-length-m", "150", "--brake-at-s", "10")
     # WHEN: the IMU is calibrated
     r, j = calibrate(bin_dir, root / "config" / "paper_halfcar.yaml", [log], tmp_path, "--imu")
     # THEN: the pitch within 3 of its sigmas and within the issue's 0.05 deg (the sigma is about
@@ -206,11 +213,7 @@ def test_imu_calibration_refuses_a_drive_at_a_steady_speed(bin_dir, root, sim_lo
 
 def test_the_imu_calibrations_readings_are_plotted(bin_dir, root, tmp_path):
     # GIVEN: the readings an IMU calibration fitted (--csv), of a start with the IMU pitched 1 deg
-    plant = imu_pitched_plant_config(root, tmp_path, 1.0)
-    log = tmp_path / "start.lcmlog"
-    subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", str(plant), "--output", str(log),
-                    "--road", "flat", "--speed-kph", "0", "--accel-mps2", "2", "--brake-at-s", "3", "--to-kph", "30",
-                    "--duration-s", "12", "--seed", "2"], check=True)
+    log = _start(root, tmp_path, 1.0, 2)
     csv = tmp_path / "imu.csv"
     r, j = calibrate(bin_dir, root / "config" / "paper_halfcar.yaml", [log], tmp_path, "--imu", "--csv", str(csv))
     assert r.returncode == 0, r.stderr
@@ -229,11 +232,7 @@ def test_the_imu_calibrations_readings_are_plotted(bin_dir, root, tmp_path):
 def test_the_imu_calibration_takes_corners_that_sample_between_the_imus_instants(bin_dir, root, tmp_path):
     # GIVEN: a start with the IMU pitched 1.5 deg, and the same log with the corner accelerometers
     # stamped half a sample period later (another node, its own phase)
-    plant = imu_pitched_plant_config(root, tmp_path, 1.5)
-    log = tmp_path / "start.lcmlog"
-    subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", str(plant), "--output", str(log),
-                    "--road", "flat", "--speed-kph", "0", "--accel-mps2", "2", "--brake-at-s", "3", "--to-kph", "30",
-                    "--duration-s", "12", "--seed", "4"], check=True)
+    log = _start(root, tmp_path, 1.5, 4)
     shifted = tmp_path / "shifted.lcmlog"
     out = lcm.EventLog(str(shifted), "w", overwrite=True)
     for ev in lcm.EventLog(str(log), "r"):
