@@ -201,7 +201,11 @@ int main(int argc, char** argv) {
     std::cerr << "roadprofile-calibrate: " << e.what() << "\n";
     return 2;
   }
-  if (imu) return calibrate_imu(config, config_source, logs, out_config, summary_path, json_path, csv_path, quiet);
+  if (imu) {
+    for (const char* flag : {"--laser", "--no-time-offset", "--body-estimate"})
+      if (app.count(flag) > 0) return refuse(std::string(flag) + " is the laser calibration's: it means nothing with --imu");
+    return calibrate_imu(config, config_source, logs, out_config, summary_path, json_path, csv_path, quiet);
+  }
   if (config.lasers.size() < 2) return refuse(config_path + " has one laser: calibration needs two");
   int laser2 = 1;
   if (!laser_id.empty()) {

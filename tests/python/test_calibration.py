@@ -209,6 +209,10 @@ def test_imu_calibration_refuses_a_drive_at_a_steady_speed(bin_dir, root, sim_lo
     lines = [ln for ln in r.stderr.strip().splitlines() if ln.strip()]
     assert len(lines) == 1 and "longitudinal acceleration" in lines[0], r.stderr
     assert not (tmp_path / "calibrated.yaml").exists()
+    # and a laser calibration's flag with --imu: one line, exit 2, nothing written
+    r, _ = calibrate(bin_dir, root / "config" / "paper_halfcar.yaml", [log], tmp_path, "--imu", "--laser", "LASER_2")
+    assert r.returncode == 2 and "--laser" in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert not (tmp_path / "calibrated.yaml").exists()
 
 
 def test_the_imu_calibrations_readings_are_plotted(bin_dir, root, tmp_path):
