@@ -147,12 +147,16 @@ ImuMountResult solve_imu_mount(const SystemConfig& c, const std::vector<ImuMount
       for (const auto& [j, b] : row) normal.emplace_back(i, j, w * a * b);
     }
   };
+  // A reading's place on D's line: the knot before it (from its log's first), and how far on.
+  auto knot_of = [&](const Bin& b) {
+    const double u = b.t / kKnotS;
+    const int k0 = std::min(static_cast<int>(std::floor(u)), knots[b.log] - 2);
+    return std::pair<int, double>(k0, u - k0);
+  };
   std::vector<double> bin_sigma(bins.size());
   for (size_t i = 0; i < bins.size(); ++i) {
     const Bin& b = bins[i];
-    const double u = b.t / kKnotS;
-    const int k0 = std::min(static_cast<int>(std::floor(u)), knots[b.log] - 2);
-    const double f = u - k0;
+    const auto [k0, f] = knot_of(b);
     // The mean of n samples of white noise of one-sided density N at the sensors' rate.
     bin_sigma[i] = density * std::sqrt(c.sensors.rate_hz / 2.0 / b.n);
     add_row({{0, b.x}, {1 + first_knot[b.log] + k0, 1.0 - f}, {1 + first_knot[b.log] + k0 + 1, f}}, b.y, bin_sigma[i]);
@@ -175,9 +179,7 @@ ImuMountResult solve_imu_mount(const SystemConfig& c, const std::vector<ImuMount
   double chi2 = 0.0, sum2 = 0.0;
   for (size_t i = 0; i < bins.size(); ++i) {
     const Bin& b = bins[i];
-    const double u = b.t / kKnotS;
-    const int k0 = std::min(static_cast<int>(std::floor(u)), knots[b.log] - 2);
-    const double f = u - k0;
+    const auto [k0, f] = knot_of(b);
     const double drift_part = (1.0 - f) * p(1 + first_knot[b.log] + k0) + f * p(1 + first_knot[b.log] + k0 + 1);
     const double e = b.y - p(0) * b.x - drift_part;
     chi2 += e * e / (bin_sigma[i] * bin_sigma[i]);
