@@ -199,6 +199,37 @@ def test_the_log_holds_late_speed_after_later_sensor_messages(sim_log):
     assert late > 10
 
 
+def test_the_live_sim_paces_its_first_events_even_when_the_plant_is_slow_to_build(bus_url):
+    # Building the plant and its first chunk takes a while; the events of that while must still
+    # go out at their own pace, not in one burst a receiver's socket buffer may not hold.
+    import threading
+    import time
+    import lcm
+    from roadprofile.sim.events import BusPublisher
+    received = []
+    lc = lcm.LCM(bus_url)
+    lc.subscribe("PACE", lambda ch, data: received.append(time.monotonic()))
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            lc.handle_timeout(50)
+    t = threading.Thread(target=spin)
+    t.start()
+    try:
+        start = 1_000_000
+        pub = BusPublisher(bus_url, 1.0, start)
+        time.sleep(0.4)  # the plant being built
+        for k in range(60):  # 0.3 s of a 200 Hz sensor
+            pub((start + 5000 * k, 0, "PACE", b"x" * 64))
+        time.sleep(0.2)
+    finally:
+        stop.set()
+        t.join()
+    assert len(received) >= 50
+    assert received[-1] - received[0] == pytest.approx(0.295 * (len(received) - 1) / 59, abs=0.05)
+
+
 def test_vectorised_packers_match_lcm_gen_encoders_byte_for_byte():
     import roadprofile as rp
     from roadprofile.sim import lcm_pack

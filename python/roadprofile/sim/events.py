@@ -75,17 +75,24 @@ class LogWriter:
 
 
 class BusPublisher:
-    """Publishes events on LCM at their arrival times, `rate` times faster than real time."""
+    """Publishes events on LCM at their arrival times, `rate` times faster than real time.
+
+    The clock starts with the first event, not with the publisher: building the plant and its
+    first chunk takes a while on a slow machine, and a clock started before would send that
+    while's events in one burst, more than a receiver's socket buffer holds (sensors never do).
+    """
 
     def __init__(self, url: str, rate: float, first_utime: int):
         import lcm
         self.lc = lcm.LCM(url)
         self.rate = rate
-        self.t0_wall = time.monotonic()
+        self.t0_wall = None
         self.t0_utime = first_utime
         self.count = 0
 
     def __call__(self, e):
+        if self.t0_wall is None:
+            self.t0_wall = time.monotonic() - (e[0] - self.t0_utime) / 1e6 / self.rate
         due = self.t0_wall + (e[0] - self.t0_utime) / 1e6 / self.rate
         delay = due - time.monotonic()
         if delay > 0:
