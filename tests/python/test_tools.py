@@ -80,7 +80,12 @@ def test_live_view_takes_every_message_at_2000_per_second_while_it_redraws(bus_u
     view = subprocess.Popen([sys.executable, "-m", "roadprofile.cli", "plot", "--live", "--lcm-url", bus_url,
                              "--duration-s", "6", "-o", str(tmp_path / "live.png")], stderr=subprocess.PIPE,
                             text=True, env=dict(os.environ, DISPLAY=""))
-    assert "listening on" in view.stderr.readline()  # subscribed: from here nothing may be lost
+    # Subscribed once it says so: from there nothing may be lost. LCM may warn first (a receive
+    # buffer capped by net.core.rmem_max).
+    seen = [view.stderr.readline()]
+    while "listening on" not in seen[-1] and seen[-1] and len(seen) < 20:
+        seen.append(view.stderr.readline())
+    assert "listening on" in seen[-1], seen
     lc = lcm.LCM(bus_url)
     imu, prof = rp.imu_t(), rp.road_profile_t()
     prof.sensor_id = "LASER_1"
