@@ -33,6 +33,7 @@ vehicle:
   pitch_inertia_kgm2: 1000.0
   cg_height_m: 0.64                       # axle-load change with one axle lifted (tilt method)
   cg_height_sigma_m: 0.05                 # how well that is known, 1 sigma (load and fuel move it)
+  model_sigma_fraction: 0.2               # how well the rest is known, 1 sigma relative (calibrate --vehicle)
 
 lasers:
   # Positions: tape along the floor from the front axle's centre line to the point under the

@@ -19,6 +19,7 @@ vehicle:
   pitch_inertia_kgm2: 900.0               # I_y
   cg_height_m: 0.55                       # height of the CG above the road (pitch moment lever)
   cg_height_sigma_m: 0.05                 # how well that is known, 1 sigma (load and fuel move it)
+  model_sigma_fraction: 0.2               # how well the rest is known, 1 sigma relative (calibrate --vehicle)
 
 lasers:
   - sensor_id: LASER_1

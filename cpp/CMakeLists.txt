@@ -43,7 +43,8 @@ pybind11_add_module(_core python/bindings.cpp python/estimator_bindings.cpp)
 target_link_libraries(_core PRIVATE rp_config rp_core yaml-cpp)
 set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_SOURCE_DIR}/python/roadprofile)
 
-# Simulated plant dynamics (used only by the Python simulator, never by the estimator).
+# Simulated plant dynamics (used by the Python simulator and by the calibration's identification of
+# the car, never by the estimator).
 add_library(rp_plant STATIC plant/half_car_dynamics.cpp plant/half_car_simulator.cpp)
 target_include_directories(rp_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rp_plant PUBLIC rp_core Eigen3::Eigen)
@@ -61,8 +62,9 @@ add_executable(roadprofile-estimator estimator/main.cpp)
 target_link_libraries(roadprofile-estimator PRIVATE rp_estimator_node rp_config lcm CLI11::CLI11 PkgConfig::SYSTEMD)
 
 # Calibration of laser geometry (Ceres, OpenCV for the coarse alignment).
-add_library(rp_calibrate STATIC calibrate/calibration_data.cpp calibrate/calibrator.cpp calibrate/imu_mount.cpp)
-target_link_libraries(rp_calibrate PUBLIC rp_core rp_config rp_estimator_node Ceres::ceres OpenCV::core_imgproc lcm)
+add_library(rp_calibrate STATIC calibrate/calibration_data.cpp calibrate/calibrator.cpp calibrate/imu_mount.cpp
+            calibrate/vehicle_fit.cpp)
+target_link_libraries(rp_calibrate PUBLIC rp_core rp_config rp_estimator_node rp_plant Ceres::ceres OpenCV::core_imgproc lcm)
 add_executable(roadprofile-calibrate calibrate/main.cpp)
 target_link_libraries(roadprofile-calibrate PRIVATE rp_calibrate rp_config CLI11::CLI11 nlohmann_json::nlohmann_json)
 

@@ -3,10 +3,12 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <deque>
 #include <stdexcept>
 
+#include "core/corner_resampler.hpp"
 #include "core/estimator.hpp"
 #include "estimator/message_codec.hpp"
 #include "estimator/offline_travel.hpp"
@@ -102,6 +104,87 @@ PassData extract_pass_kalman(const SystemConfig& config, const std::string& path
 }
 
 }  // namespace
+
+VehicleData extract_vehicle_pass(const SystemConfig& config, const std::string& path) {
+  long size = 0;
+  if (const std::string problem = log_file_problem(path, &size); !problem.empty()) throw std::runtime_error(problem);
+  if (config.lasers.empty()) throw std::runtime_error("the config has no laser: the car's model is fitted on laser 1's road");
+  lcm::LogFile log(path, "r");
+  if (!log.good()) throw std::runtime_error(path + ": not an LCM log");
+  SystemConfig one = config;  // laser 1's road, as the laser calibration takes it
+  one.lasers = {config.lasers[0]};
+  one.estimator.mode = EstimatorMode::kComplementary;
+  const TravelTrack track = smoothed_travel(one, path);
+  Estimator est(one);
+  est.use_travel(&track);
+  est.use_low_freq_pitch_for_profile(true);
+  VehicleData out;
+  out.log_path = path;
+  const double cos_m = std::cos(config.sensors.imu_pitch_deg * M_PI / 180.0);
+  const double sin_m = std::sin(config.sensors.imu_pitch_deg * M_PI / 180.0);
+  std::vector<ImuSample> imu;  // waiting for their corner readings and body state
+  CornerResampler resampler(2 * static_cast<int64_t>(std::llround(1e6 / config.sensors.rate_hz)));
+  std::deque<CornerAccelSample> corners;
+  auto resolve = [&](bool all) {
+    size_t used = 0;
+    for (const ImuSample& s : imu) {
+      if (!all && s.utime > est.newest_utime()) break;
+      while (!corners.empty() && corners.front().utime <= s.utime) {
+        resampler.push(corners.front());
+        corners.pop_front();
+      }
+      if (!all && corners.empty()) break;  // the corner sample after it may still come
+      ++used;
+      CornerAccelSample at;
+      BodyState b;
+      if (!resampler.at(s.utime, &at) || !est.body_state_at(s.utime, &b) || !b.valid || b.stopped) continue;
+      out.t_s.push_back(static_cast<double>(s.utime) * 1e-6);
+      out.axle_m.push_back(b.output_distance_m);
+      out.speed_mps.push_back(b.speed_mps);
+      out.pitch_rad.push_back(b.pitch_rad);
+      // In the body's axes: the IMU's case is pitched by sensors.imu_pitch_deg on its mount.
+      out.imu_x.push_back(s.accel_mps2[0] * cos_m + s.accel_mps2[2] * sin_m);
+      out.imu_z.push_back(-s.accel_mps2[0] * sin_m + s.accel_mps2[2] * cos_m);
+      out.gyro.push_back(s.gyro_radps[1]);
+      out.body_f.push_back(0.5 * (at.body_mps2[0] + at.body_mps2[1]));
+      out.body_r.push_back(0.5 * (at.body_mps2[2] + at.body_mps2[3]));
+      out.wheel_f.push_back(0.5 * (at.wheel_mps2[0] + at.wheel_mps2[1]));
+      out.wheel_r.push_back(0.5 * (at.wheel_mps2[2] + at.wheel_mps2[3]));
+    }
+    imu.erase(imu.begin(), imu.begin() + static_cast<long>(used));
+  };
+  const std::string& ch1 = one.lasers[0].channel;
+  long good_end = 0;
+  while (const lcm::LogEvent* ev = log.readNextEvent()) {
+    good_end = std::ftell(log.getFilePtr());
+    const std::string& ch = ev->channel;
+    if (ch == config.sensors.imu_channel) {
+      ImuSample s;
+      if (decode_imu(ev->data, ev->datalen, &s)) {
+        est.add_imu(s);
+        if (imu.empty() || s.utime > imu.back().utime) imu.push_back(s);
+      }
+    } else if (ch == config.sensors.corner_accel_channel) {
+      CornerAccelSample s;
+      if (decode_corner_accel(ev->data, ev->datalen, &s)) {
+        est.add_corner_accel(s);
+        if (corners.empty() || s.utime > corners.back().utime) corners.push_back(s);
+      }
+    } else if (feed_inertial(one, *ev, &est)) {
+    } else if (ch == ch1) {
+      LaserSample s;
+      ProfilePoint p;
+      if (decode_laser(ev->data, ev->datalen, 0, &s) && est.add_laser(s, &p) == InputResult::kAccepted && p.valid) {
+        out.road_x_m.push_back(p.distance_m);
+        out.road_h_m.push_back(p.height_m);
+      }
+    }
+    resolve(false);
+  }
+  resolve(true);
+  if (good_end < size) out.damaged_at_byte = good_end;
+  return out;
+}
 
 PassData extract_pass(const SystemConfig& config, const std::string& path, int laser1, int laser2, BodyEstimate body) {
   long size = 0;

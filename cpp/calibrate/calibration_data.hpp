@@ -27,6 +27,22 @@ struct PassData {
   long damaged_at_byte = -1;                   // the log ended early here, if it did
 };
 
+// What the identification of the car's model needs from one log (calibrate/vehicle_fit.hpp):
+// the road as laser 1 saw it (mode complementary on laser 1 alone, the speed smoothed over the
+// log), and at each IMU instant that has its corner readings the raw body and wheel readings with
+// the front axle's position and the speed.
+struct VehicleData {
+  std::string log_path;
+  std::vector<double> road_x_m, road_h_m;  // laser 1's valid profile points, path order
+  std::vector<double> t_s, axle_m, speed_mps, pitch_rad;  // per IMU sample; pitch: the estimator's
+  std::vector<double> imu_x, imu_z, gyro;  // specific force along the body's x and z, pitch rate
+  std::vector<double> body_f, body_r;      // corner body accelerometers, front and rear pair means
+  std::vector<double> wheel_f, wheel_r;    // corner wheel accelerometers, NaN when not fitted
+  long damaged_at_byte = -1;
+};
+
+VehicleData extract_vehicle_pass(const SystemConfig& config, const std::string& log_path);
+
 // Where the body's motion at each laser-2 sample comes from.
 enum class BodyEstimate {
   kComplementary,  // mode complementary with laser 1 alone, the speed smoothed over the log

@@ -15,6 +15,7 @@
 #include "calibrate/calibrator.hpp"
 #include "calibrate/imu_mount.hpp"
 #include "calibrate/laser2_residual.hpp"
+#include "calibrate/vehicle_fit.hpp"
 #include "config/config_loader.hpp"
 #include "estimator/command_line.hpp"
 #include "estimator/output_file.hpp"
@@ -31,7 +32,12 @@ offset between the laser stream and the IMU.
 
 With --imu: finds instead the IMU's mounting pitch against the body (sensors.imu_pitch_deg), from
 its z axis against the corner accelerometers while the car accelerates or brakes, and, when a log
-holds a standstill of 2 s or more on level ground, the x accelerometer's offset in body axes.)";
+holds a standstill of 2 s or more on level ground, the x accelerometer's offset in body axes.
+
+With --vehicle: identifies instead the car's own half-car model (vehicle.*: pitch inertia, CG
+position and height, front and rear suspension stiffness and damping, the tyre's stiffness with
+wheel accelerometers) from ordinary drives and one with a braking: the model driven by laser 1's
+road must move the body and wheels as the IMU, the gyro and the corner accelerometers saw.)";
 
 const char* kFooter = R"(
 The calibrated config is the input config with only the solved values and their 1-sigma changed
@@ -40,8 +46,9 @@ be an input.
 
 Exit codes: 0 calibrated; 1 an output could not be written (one line names it and why); 2 refused
 (one line says why: no bump, a standing car, a laser invalid throughout, too few samples, no
-convergence, with --imu too little longitudinal acceleration or no corner accelerometers, an
-unreadable log, an output that is an input) or bad arguments.)";
+convergence, with --imu too little longitudinal acceleration or no corner accelerometers, with
+--vehicle too little driving on laser 1's road, an unreadable log, an output that is an input)
+or bad arguments.)";
 
 int refuse(const std::string& why) {
   std::cerr << "roadprofile-calibrate: refused: " << why << "\n";
@@ -141,6 +148,73 @@ int calibrate_imu(const SystemConfig& config, const std::string& config_source, 
   return 0;
 }
 
+// --vehicle: the car's own model (calibrate/vehicle_fit.hpp).
+int calibrate_vehicle(const SystemConfig& config, const std::string& config_source, const std::vector<std::string>& logs,
+                      const std::string& out_config, const std::string& summary_path, const std::string& json_path,
+                      const std::string& csv_path, bool quiet) {
+  std::vector<VehicleData> data;
+  for (size_t i = 0; i < logs.size(); ++i) {
+    if (!quiet) std::fprintf(stderr, "[%zu/%zu] reading %s\n", i + 1, logs.size(), logs[i].c_str());
+    try {
+      data.push_back(extract_vehicle_pass(config, logs[i]));
+    } catch (const std::exception& e) {
+      return refuse(e.what());
+    }
+    if (data.back().damaged_at_byte >= 0)
+      std::fprintf(stderr, "roadprofile-calibrate: warning: %s is truncated or damaged at byte %ld; using what comes before\n",
+                   logs[i].c_str(), data.back().damaged_at_byte);
+  }
+  if (!quiet) std::fprintf(stderr, "fitting the car's model\n");
+  const VehicleFitResult r = fit_vehicle(config, data);
+  if (!r.ok) return refuse(r.refusal);
+  const std::string text = vehicle_summary(r);
+  std::string config_text;
+  try {
+    config_text = vehicle_calibrated_config_text(config_source, r);
+  } catch (const ConfigError& e) {
+    return refuse(e.what());
+  }
+  std::vector<std::pair<std::string, std::string>> files = {
+      {out_config, config_header("Car's model identified by roadprofile-calibrate --vehicle", logs, text) + config_text}};
+  if (!summary_path.empty()) files.emplace_back(summary_path, text);
+  if (!json_path.empty()) {
+    nlohmann::json j;
+    j["keys"] = r.keys;
+    j["nominal"] = r.nominal;
+    j["solved"] = r.solved;
+    j["sigma"] = r.sigma;
+    j["prior_sigma_fraction"] = r.prior_sigma;
+    j["determined"] = r.determined;
+    j["correlation"] = r.correlation;
+    j["channels"] = r.channels;
+    j["rms_before"] = r.rms_before;
+    j["rms_after"] = r.rms_after;
+    j["noise"] = r.noise;
+    j["samples"] = r.samples;
+    j["iterations"] = r.iterations;
+    j["solve_s"] = r.solve_s;
+    j["not_fitted"] = r.not_determined_why;
+    files.emplace_back(json_path, j.dump(1) + "\n");
+  }
+  if (!csv_path.empty()) {
+    std::ostringstream f;
+    f.precision(9);
+    f << "t_s";
+    for (const std::string& ch : r.channels) f << "," << ch << "_measured," << ch << "_config," << ch << "_fitted";
+    f << "\n";
+    for (const VehicleFitResult::Trace& t : r.trace) {
+      f << t.t_s;
+      for (size_t k = 0; k < t.measured.size(); ++k) f << "," << t.measured[k] << "," << t.before[k] << "," << t.after[k];
+      f << "\n";
+    }
+    files.emplace_back(csv_path, f.str());
+  }
+  if (int code = write_all(files); code != 0) return code;
+  std::cout << text << "calibrated config: " << out_config << "\n";
+  if (!csv_path.empty()) std::cout << "outputs compared: " << csv_path << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -152,20 +226,24 @@ int main(int argc, char** argv) {
   CLI::App app{kAbout, "roadprofile-calibrate"};
   app.footer(kFooter);
   add_version(app, "roadprofile-calibrate");
-  app.add_option("logs", logs, "logs of drives over a bump, or with --imu of drives that accelerate or brake\n"
-                               "(LCM logs of the car's sensors)")->type_name("LOG");
+  app.add_option("logs", logs, "logs of drives over a bump, with --imu of drives that accelerate or brake,\n"
+                               "with --vehicle of ordinary drives and a braking (LCM logs of the car's sensors)")
+      ->type_name("LOG");
   app.add_option("-c,--config", config_path, "YAML config with the nominal geometry and its uncertainties\n"
                                             "(default: paper_halfcar.yaml, installed or of this checkout)")->type_name("FILE");
   app.add_option("-o,--output", out_config, "write the calibrated config here (default: calibrated.yaml)")->type_name("FILE");
   app.add_option("--summary", summary_path, "also write the summary here")->type_name("FILE");
-  app.add_option("--csv", csv_path, "profiles before/after (with --imu: the readings fitted), for\n"
-                                    "`roadprofile plot-calibration`")->type_name("FILE");
+  app.add_option("--csv", csv_path, "profiles before/after (with --imu: the readings fitted; with --vehicle:\n"
+                                    "the outputs compared), for `roadprofile plot-calibration`")->type_name("FILE");
   app.add_option("--json", json_path, "the result as JSON (values, 1-sigma, correlation, residuals)")->type_name("FILE");
   app.add_option("--laser", laser_id, "the laser to calibrate (default: the config's second)")->type_name("ID");
   app.add_flag("--no-time-offset", no_time_offset, "never solve the time offset");
   bool imu = false;
   app.add_flag("--imu", imu, "calibrate the IMU's mounting pitch (and the x accelerometer's offset) instead\n"
                              "of a laser: give drives that accelerate or brake, one starting standing");
+  bool vehicle = false;
+  app.add_flag("--vehicle", vehicle, "identify the car's own model (vehicle.*) instead of a laser: give\n"
+                                     "ordinary drives, one with a braking")->excludes("--imu");
   std::string body_estimate = "complementary";
   app.add_option("--body-estimate", body_estimate,
                  "where the body's motion at each laser-2 sample comes from: complementary (the\n"
@@ -177,8 +255,8 @@ int main(int argc, char** argv) {
   if (int code = 0; !parse_command_line(app, argc, argv, "roadprofile-calibrate", &code)) return code;
   opt.solve_time_offset = !no_time_offset;
   if (logs.empty()) {
-    std::cerr << "roadprofile-calibrate: give one or more LOG files of drives over a bump, or with --imu of drives "
-                 "that accelerate or brake (see --help)\n";
+    std::cerr << "roadprofile-calibrate: give one or more LOG files of drives over a bump, with --imu of drives "
+                 "that accelerate or brake, with --vehicle of ordinary drives and a braking (see --help)\n";
     return 2;
   }
   // No output may be one of the inputs (a failed or finished run would have replaced it).
@@ -201,9 +279,11 @@ int main(int argc, char** argv) {
     std::cerr << "roadprofile-calibrate: " << e.what() << "\n";
     return 2;
   }
-  if (imu) {
+  if (imu || vehicle) {
+    const std::string mode = imu ? "--imu" : "--vehicle";
     for (const char* flag : {"--laser", "--no-time-offset", "--body-estimate"})
-      if (app.count(flag) > 0) return refuse(std::string(flag) + " is the laser calibration's: it means nothing with --imu");
+      if (app.count(flag) > 0) return refuse(std::string(flag) + " is the laser calibration's: it means nothing with " + mode);
+    if (vehicle) return calibrate_vehicle(config, config_source, logs, out_config, summary_path, json_path, csv_path, quiet);
     return calibrate_imu(config, config_source, logs, out_config, summary_path, json_path, csv_path, quiet);
   }
   if (config.lasers.size() < 2) return refuse(config_path + " has one laser: calibration needs two");

@@ -130,6 +130,7 @@ void read_vehicle(MapReader r, VehicleParams* v) {
   r.read("pitch_inertia_kgm2", &v->pitch_inertia_kgm2);
   r.read("cg_height_m", &v->cg_height_m);
   r.read("cg_height_sigma_m", &v->cg_height_sigma_m);
+  r.read("model_sigma_fraction", &v->model_sigma_fraction);
   r.finish();
 }
 
@@ -266,7 +267,8 @@ std::string to_yaml(const SystemConfig& c, const std::string& extra_comment) {
     << "  cg_to_front_axle_m: " << v.cg_to_front_axle_m << "\n"
     << "  pitch_inertia_kgm2: " << v.pitch_inertia_kgm2 << "\n"
     << "  cg_height_m: " << v.cg_height_m << "\n"
-    << "  cg_height_sigma_m: " << v.cg_height_sigma_m << "\n";
+    << "  cg_height_sigma_m: " << v.cg_height_sigma_m << "\n"
+    << "  model_sigma_fraction: " << v.model_sigma_fraction << "\n";
   o << "lasers:\n";
   for (const LaserParams& l : c.lasers) {
     o << "  - sensor_id: " << l.sensor_id << "\n"
@@ -341,7 +343,7 @@ std::string describe_config(const SystemConfig& c) {
       {"_radps_per_rts", "rad/s/sqrt(s)"}, {"_mps_per_rthz", "m/s/sqrt(Hz)"}, {"_m2pm", "m^2/m"}, {"_kgm2", "kg m^2"},
       {"_nspm", "N s/m"}, {"_npm", "N/m"}, {"_mps2", "m/s^2"}, {"_radps", "rad/s"}, {"_mps", "m/s"}, {"_kph", "km/h"},
       {"_deg", "deg"}, {"_rad", "rad"}, {"_hz", "Hz"}, {"_kg", "kg"}, {"_m", "m"}, {"_s", "s"},
-      {"_probability", "fraction"}};
+      {"_probability", "fraction"}, {"_fraction", "fraction"}};
   std::istringstream in(to_yaml(c));
   std::ostringstream out;
   for (std::string line; std::getline(in, line);) {

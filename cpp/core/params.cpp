@@ -84,6 +84,8 @@ std::string validate(const SystemConfig& c) {
     return "vehicle.cg_to_front_axle_m must be smaller than vehicle.wheelbase_m";
   if (!(v.tyre_damping_nspm >= 0.0)) return "vehicle.tyre_damping_nspm must be >= 0";
   if (!(v.cg_height_sigma_m >= 0.0)) return "vehicle.cg_height_sigma_m must be >= 0 (0: the CG height is known exactly)";
+  if (!(v.model_sigma_fraction > 0.0 && v.model_sigma_fraction <= 1.0))
+    return "vehicle.model_sigma_fraction must be in (0, 1] (how well the car's parameters are known, 1 sigma relative)";
   if (c.sensors.speed_latency_s < 0.0) return "sensors.speed_latency_s must be >= 0";
   if (!(std::abs(c.sensors.imu_pitch_deg) <= 45.0))
     return "sensors.imu_pitch_deg must be within +-45 deg (the IMU's z axis up, its x axis forward)";

@@ -25,6 +25,9 @@ struct VehicleParams {
   // How well that height is known, 1 sigma (load and fuel move it): the Kalman filter learns the
   // pitch moment of braking within it.
   double cg_height_sigma_m = 0.05;
+  // How well the other masses, springs, dampers, the inertia and the CG's position are known,
+  // 1 sigma relative: the priors of the car's identification (roadprofile-calibrate --vehicle).
+  double model_sigma_fraction = 0.2;
 
   double cg_to_rear_axle_m() const { return wheelbase_m - cg_to_front_axle_m; }
   // Quasi-static pitch stiffness of the suspension springs about the CG (N m/rad).

@@ -33,8 +33,10 @@ VehicleParams vehicle_from_dict(const py::dict& d) {
   };
   size_t used = 0;
   // What the estimator knows of the car, not the car: the plant takes it when it is there.
-  if (d.contains("cg_height_sigma_m")) {
-    v.cg_height_sigma_m = d["cg_height_sigma_m"].cast<double>();
+  for (auto& [key, ptr] : {std::pair<const char*, double*>{"cg_height_sigma_m", &v.cg_height_sigma_m},
+                           std::pair<const char*, double*>{"model_sigma_fraction", &v.model_sigma_fraction}}) {
+    if (!d.contains(key)) continue;
+    *ptr = d[key].cast<double>();
     ++used;
   }
   for (auto& [key, ptr] : fields) {

@@ -1,6 +1,7 @@
 """`roadprofile plot-calibration CSV`: both lasers' profiles before and after calibration, and the
 residuals, from the CSV that roadprofile-calibrate --csv writes; with `--imu --csv`, what the
-IMU's mounting pitch was fitted to."""
+IMU's mounting pitch was fitted to; with `--vehicle --csv`, the outputs the car's model was fitted
+to (measured, with the config's model and with the fitted one)."""
 
 from __future__ import annotations
 
@@ -35,9 +36,11 @@ def run(args) -> int:
             warnings.simplefilter("ignore")  # an empty file: said below in one line
             data = np.genfromtxt(args.csv, delimiter=",", names=True, dtype=None, encoding="utf-8")
         names = set(data.dtype.names or ())
-        if data.size == 0 or not (set(need) <= names or set(imu) <= names):
+        vehicle = "t_s" in names and any(n.endswith("_measured") for n in names)
+        if data.size == 0 or not (set(need) <= names or set(imu) <= names or vehicle):
             raise ValueError("not a calibration CSV (roadprofile-calibrate --csv writes one: a header "
-                             f"{','.join(need)}, or with --imu {','.join(imu)}, and rows)")
+                             f"{','.join(need)}, or with --imu {','.join(imu)}, or with --vehicle t_s and each "
+                             "output's _measured, _config and _fitted columns, and rows)")
         data = np.atleast_1d(data)
     except (OSError, ValueError, IndexError) as exc:
         msg = str(exc) if "calibration CSV" in str(exc) else (exc.strerror if isinstance(exc, OSError) and exc.strerror
@@ -46,6 +49,8 @@ def run(args) -> int:
         return 2
     if set(imu) <= set(data.dtype.names):
         return _plot_imu(args, data, plt)
+    if vehicle:
+        return _plot_vehicle(args, data, plt)
     passes = sorted(set(int(p) for p in data["pass"]))
     fig, axes = plt.subplots(2, len(passes), figsize=(6 * len(passes), 7), squeeze=False)
     for j, k in enumerate(passes):
@@ -98,6 +103,27 @@ def _plot_imu(args, data, plt) -> int:
     ax_s.grid(alpha=0.3)
     ax_s.legend(fontsize=8)
     fig.suptitle("IMU mounting pitch: its z axis reads m times the longitudinal specific force")
+    return _save(fig, args)
+
+
+def _plot_vehicle(args, data, plt) -> int:
+    """Each output over the first seconds compared: measured, the config's model, the fitted one."""
+    outputs = [n[:-len("_measured")] for n in data.dtype.names if n.endswith("_measured")]
+    fig, axes = plt.subplots(len(outputs), 1, figsize=(11, 2.2 * len(outputs)), sharex=True, squeeze=False)
+    t = data["t_s"]
+    for ax, name in zip(axes[:, 0], outputs):
+        meas = data[name + "_measured"]
+        for col, style, label in (("_measured", "k-", "measured"), ("_config", "r-", "the config's model"),
+                                  ("_fitted", "b-", "the fitted model")):
+            y = data[name + col]
+            rms = "" if col == "_measured" else f": residual RMS {np.sqrt(np.mean((y - meas) ** 2)):.3g}"
+            ax.plot(t, y, style, lw=0.8 if col == "_measured" else 1.0, label=label + rms)
+        unit = "rad/s" if name.endswith("_radps") else "m/s^2"
+        ax.set_ylabel(f"{name.rsplit('_', 1)[0].replace('_', ' ')}\n[{unit}]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+    axes[-1, 0].set_xlabel("time from the log's start [s]")
+    fig.suptitle("The car's model: the outputs it was fitted to (low-passed at 20 Hz, means removed)")
     return _save(fig, args)
 
 

@@ -257,3 +257,71 @@ def test_the_imu_calibration_takes_corners_that_sample_between_the_imus_instants
     assert r0.returncode == 0 and r1.returncode == 0, (r0.stderr, r1.stderr)
     assert abs(j1["imu_pitch_rad"] - j0["imu_pitch_rad"]) < j0["imu_pitch_sigma_rad"]
     assert abs(np.degrees(j1["imu_pitch_rad"]) - 1.5) < 3 * np.degrees(j1["imu_pitch_sigma_rad"])
+
+
+# Another car: every parameter the identification fits 10-20 % off the config's.
+OTHER_CAR = {"pitch_inertia_kgm2": 1.15, "cg_to_front_axle_m": 0.9, "front_suspension_stiffness_npm": 1.15,
+             "rear_suspension_stiffness_npm": 0.85, "front_suspension_damping_nspm": 1.2,
+             "rear_suspension_damping_nspm": 0.85, "cg_height_m": 1.15, "tyre_stiffness_npm": 1.12}
+
+
+@pytest.fixture(scope="module")
+def other_car_drives(root, tmp_path_factory):
+    """The other car's config, and two of its drives: 150 m of ISO C at 40 km/h, and 150 m at
+    50 km/h braking at 3 m/s^2 to 10 km/h."""
+    from roadprofile.bench.vehicle_identification import scaled_config
+    tmp = tmp_path_factory.mktemp("car")
+    car = tmp / "car.yaml"
+    car.write_text(scaled_config((root / "config" / "paper_halfcar.yaml").read_text(), OTHER_CAR))
+    drives = [["--speed-kph", "40"], ["--speed-kph", "50", "--brake-mps2", "3", "--brake-at-s", "4", "--to-kph", "10"]]
+    logs = []
+    for i, args in enumerate(drives):
+        logs.append(tmp / f"drive{i}.lcmlog")
+        subprocess.run([sys.executable, "-m", "roadprofile.cli", "sim", "--quiet", "--config", str(car), "--output",
+                        str(logs[-1]), "--seed", str(40 + i), "--road", "iso-C", "--road-length-m", "150", *args],
+                       check=True)
+    return car, logs
+
+
+def test_the_cars_own_model_is_identified_from_its_drives(bin_dir, root, other_car_drives, tmp_path):
+    # GIVEN: two drives of a car 10-20 % off the config in every parameter the data determine
+    from roadprofile import _core
+    car, logs = other_car_drives
+    nominal = root / "config" / "paper_halfcar.yaml"
+    # WHEN: its model is identified from the nominal config
+    csv = tmp_path / "vehicle.csv"
+    r, j = calibrate(bin_dir, nominal, logs, tmp_path, "--vehicle", "--csv", str(csv))
+    assert r.returncode == 0, r.stderr
+    # THEN: each value within 3 % of the car's (the issue asks 10 %), all determined, and the
+    # calibrated config holds them and loads
+    true = _core.read_yaml(str(car))["vehicle"]
+    cfg = _core.read_yaml(str(tmp_path / "calibrated.yaml"))["vehicle"]
+    for key, solved, determined in zip(j["keys"], j["solved"], j["determined"]):
+        assert determined, key
+        assert solved == pytest.approx(true[key], rel=0.03), key
+        assert cfg[key] == pytest.approx(solved, rel=1e-5), key
+    assert cfg["body_mass_kg"] == true["body_mass_kg"]  # not fitted: the scale of the rest
+    _core.validate_config(str(tmp_path / "calibrated.yaml"))
+    # The model fitted moves the body as the accelerometers saw it, better than the config's
+    rms = dict(zip(j["channels"], zip(j["rms_before"], j["rms_after"])))
+    assert rms["body_front_mps2"][1] < 0.7 * rms["body_front_mps2"][0]
+    assert rms["gyro_radps"][1] < 0.7 * rms["gyro_radps"][0]
+    assert j["solve_s"] < 5.0
+    # The summary names what is not fitted, and the plot of what was compared is made
+    assert "not fitted: body_mass_kg" in r.stdout
+    png = tmp_path / "vehicle.png"
+    p = subprocess.run([sys.executable, "-m", "roadprofile.cli", "plot-calibration", str(csv), "-o", str(png)],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert png.stat().st_size > 20_000
+
+
+def test_the_car_identification_refuses_too_little_driving_and_the_imus_flag(bin_dir, root, sim_log, tmp_path):
+    nominal = root / "config" / "paper_halfcar.yaml"
+    short = sim_log("bump30_short", "--road", "bump", "--speed-kph", "30", "--duration-s", "6")
+    r, _ = calibrate(bin_dir, nominal, [short], tmp_path, "--vehicle")
+    lines = [ln for ln in r.stderr.strip().splitlines() if ln.strip()]
+    assert r.returncode == 2 and len(lines) == 1 and "s of driving with both wheels on laser 1's road" in lines[0], r.stderr
+    assert not (tmp_path / "calibrated.yaml").exists()
+    r, _ = calibrate(bin_dir, nominal, [short], tmp_path, "--vehicle", "--imu")
+    assert r.returncode == 2 and not (tmp_path / "calibrated.yaml").exists()
