@@ -34,6 +34,39 @@ bool feed_inertial(const SystemConfig& c, const lcm::LogEvent& ev, Estimator* es
   return true;
 }
 
+// Mode complementary on laser 1 alone, whatever mode the config runs the car with, so that the
+// body estimate does not depend on another laser's unknown geometry, and with its low-frequency
+// pitch. Calibration is offline: the position along the path comes from the speed smoothed over
+// the whole log. A speed error e scales every distance by (1 + e/v), which shifts laser 2's
+// footprints against laser 1's profile by (e/v) times the lasers' spacing, as a mount-position
+// error would.
+struct Laser1Run {
+  SystemConfig config;
+  TravelTrack track;
+  Estimator est;
+
+  Laser1Run(const SystemConfig& c, const std::string& path, int laser1)
+      : config(laser1_only(c, laser1)), track(smoothed_travel(config, path)), est(config) {
+    est.use_travel(&track);
+    est.use_low_freq_pitch_for_profile(true);
+  }
+  static SystemConfig laser1_only(const SystemConfig& c, int laser1) {
+    SystemConfig one = c;
+    one.lasers = {c.lasers[static_cast<size_t>(laser1)]};
+    one.estimator.mode = EstimatorMode::kComplementary;
+    return one;
+  }
+  // Laser 1's sample into the estimator: its valid profile point, if it made one.
+  bool add_laser1(const lcm::LogEvent& ev, double* x_m, double* h_m) {
+    LaserSample s;
+    ProfilePoint p;
+    if (!decode_laser(ev.data, ev.datalen, 0, &s) || est.add_laser(s, &p) != InputResult::kAccepted || !p.valid) return false;
+    *x_m = p.distance_m;
+    *h_m = p.height_m;
+    return true;
+  }
+};
+
 // Mode kalman: the filter's own smoother (--offline) with laser 2 observed only, so that the
 // body's state does not depend on laser 2's unknown geometry. Each laser-2 sample gets the
 // smoothed state at its instant, laser 1 its smoothed road points.
@@ -111,13 +144,9 @@ VehicleData extract_vehicle_pass(const SystemConfig& config, const std::string& 
   if (config.lasers.empty()) throw std::runtime_error("the config has no laser: the car's model is fitted on laser 1's road");
   lcm::LogFile log(path, "r");
   if (!log.good()) throw std::runtime_error(path + ": not an LCM log");
-  SystemConfig one = config;  // laser 1's road, as the laser calibration takes it
-  one.lasers = {config.lasers[0]};
-  one.estimator.mode = EstimatorMode::kComplementary;
-  const TravelTrack track = smoothed_travel(one, path);
-  Estimator est(one);
-  est.use_travel(&track);
-  est.use_low_freq_pitch_for_profile(true);
+  Laser1Run run(config, path, 0);  // laser 1's road, as the laser calibration takes it
+  const SystemConfig& one = run.config;
+  Estimator& est = run.est;
   VehicleData out;
   out.log_path = path;
   const double cos_m = std::cos(config.sensors.imu_pitch_deg * M_PI / 180.0);
@@ -171,13 +200,9 @@ VehicleData extract_vehicle_pass(const SystemConfig& config, const std::string& 
         if (corners.empty() || s.utime > corners.back().utime) corners.push_back(s);
       }
     } else if (feed_inertial(one, *ev, &est)) {
-    } else if (ch == ch1) {
-      LaserSample s;
-      ProfilePoint p;
-      if (decode_laser(ev->data, ev->datalen, 0, &s) && est.add_laser(s, &p) == InputResult::kAccepted && p.valid) {
-        out.road_x_m.push_back(p.distance_m);
-        out.road_h_m.push_back(p.height_m);
-      }
+    } else if (double x, h; ch == ch1 && run.add_laser1(*ev, &x, &h)) {
+      out.road_x_m.push_back(x);
+      out.road_h_m.push_back(h);
     }
     resolve(false);
   }
@@ -197,19 +222,8 @@ PassData extract_pass(const SystemConfig& config, const std::string& path, int l
   lcm::LogFile log(path, "r");
   if (!log.good()) throw std::runtime_error(path + ": not an LCM log");
 
-  SystemConfig one = config;  // the estimator sees laser 1 only
-  one.lasers = {config.lasers[static_cast<size_t>(laser1)]};
-  // The complementary mode's smoothed travel and low-frequency pitch, whatever mode the config
-  // runs the car with.
-  one.estimator.mode = EstimatorMode::kComplementary;
-  // Calibration is offline: the position along the path comes from the speed smoothed over the
-  // whole log. A speed error e scales every distance by (1 + e/v), which shifts laser 2's
-  // footprints against laser 1's profile by (e/v) times the lasers' spacing, as a mount-position
-  // error would.
-  const TravelTrack track = smoothed_travel(one, path);
-  Estimator est(one);
-  est.use_travel(&track);
-  est.use_low_freq_pitch_for_profile(true);
+  Laser1Run run(config, path, laser1);
+  Estimator& est = run.est;
   const std::string ch1 = config.lasers[static_cast<size_t>(laser1)].channel;
   const std::string ch2 = config.lasers[static_cast<size_t>(laser2)].channel;
   const LaserParams& l2 = config.lasers[static_cast<size_t>(laser2)];
@@ -243,11 +257,10 @@ PassData extract_pass(const SystemConfig& config, const std::string& path, int l
     const std::string& ch = ev->channel;
     if (feed_inertial(config, *ev, &est)) {
     } else if (ch == ch1) {
-      LaserSample s;
-      ProfilePoint p;
-      if (decode_laser(ev->data, ev->datalen, 0, &s) && est.add_laser(s, &p) == InputResult::kAccepted && p.valid) {
-        out.laser1_x_m.push_back(p.distance_m);
-        out.laser1_h_m.push_back(p.height_m);
+      double x, h;
+      if (run.add_laser1(*ev, &x, &h)) {
+        out.laser1_x_m.push_back(x);
+        out.laser1_h_m.push_back(h);
       }
     } else if (ch == ch2) {
       LaserSample s;

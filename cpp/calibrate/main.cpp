@@ -91,22 +91,31 @@ int write_all(const std::vector<std::pair<std::string, std::string>>& files) {
   return 0;
 }
 
+// Reads each log with `read` (progress on stderr unless quiet), with a warning for one that is
+// damaged. 0, or 2 with one line for a log that cannot be read.
+template <class Data, class Read>
+int read_logs(const std::vector<std::string>& logs, bool quiet, Read read, std::vector<Data>* data) {
+  for (size_t i = 0; i < logs.size(); ++i) {
+    if (!quiet) std::fprintf(stderr, "[%zu/%zu] reading %s\n", i + 1, logs.size(), logs[i].c_str());
+    try {
+      data->push_back(read(logs[i]));
+    } catch (const std::exception& e) {
+      return refuse(e.what());
+    }
+    if (data->back().damaged_at_byte >= 0)
+      std::fprintf(stderr, "roadprofile-calibrate: warning: %s is truncated or damaged at byte %ld; using what comes before\n",
+                   logs[i].c_str(), data->back().damaged_at_byte);
+  }
+  return 0;
+}
+
 // --imu: the IMU's mounting pitch (calibrate/imu_mount.hpp).
 int calibrate_imu(const SystemConfig& config, const std::string& config_source, const std::vector<std::string>& logs,
                   const std::string& out_config, const std::string& summary_path, const std::string& json_path,
                   const std::string& csv_path, bool quiet) {
   std::vector<ImuMountData> data;
-  for (size_t i = 0; i < logs.size(); ++i) {
-    if (!quiet) std::fprintf(stderr, "[%zu/%zu] reading %s\n", i + 1, logs.size(), logs[i].c_str());
-    try {
-      data.push_back(read_imu_mount_data(config, logs[i]));
-    } catch (const std::exception& e) {
-      return refuse(e.what());
-    }
-    if (data.back().damaged_at_byte >= 0)
-      std::fprintf(stderr, "roadprofile-calibrate: warning: %s is truncated or damaged at byte %ld; using what comes before\n",
-                   logs[i].c_str(), data.back().damaged_at_byte);
-  }
+  auto read = [&](const std::string& log) { return read_imu_mount_data(config, log); };
+  if (int code = read_logs(logs, quiet, read, &data); code != 0) return code;
   const ImuMountResult r = solve_imu_mount(config, data);
   if (!r.ok) return refuse(r.refusal);
   const std::string text = imu_summary(r, config.sensors.imu_pitch_deg);
@@ -153,17 +162,8 @@ int calibrate_vehicle(const SystemConfig& config, const std::string& config_sour
                       const std::string& out_config, const std::string& summary_path, const std::string& json_path,
                       const std::string& csv_path, bool quiet) {
   std::vector<VehicleData> data;
-  for (size_t i = 0; i < logs.size(); ++i) {
-    if (!quiet) std::fprintf(stderr, "[%zu/%zu] reading %s\n", i + 1, logs.size(), logs[i].c_str());
-    try {
-      data.push_back(extract_vehicle_pass(config, logs[i]));
-    } catch (const std::exception& e) {
-      return refuse(e.what());
-    }
-    if (data.back().damaged_at_byte >= 0)
-      std::fprintf(stderr, "roadprofile-calibrate: warning: %s is truncated or damaged at byte %ld; using what comes before\n",
-                   logs[i].c_str(), data.back().damaged_at_byte);
-  }
+  auto read = [&](const std::string& log) { return extract_vehicle_pass(config, log); };
+  if (int code = read_logs(logs, quiet, read, &data); code != 0) return code;
   if (!quiet) std::fprintf(stderr, "fitting the car's model\n");
   const VehicleFitResult r = fit_vehicle(config, data);
   if (!r.ok) return refuse(r.refusal);
