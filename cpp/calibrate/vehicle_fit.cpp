@@ -65,8 +65,8 @@ double& param_ref(VehicleParams& v, int i) {
   }
 }
 
-// One stretch of a log where every IMU interval is the nominal one and both wheels are on laser
-// 1's road: the model's inputs and the measured outputs (means removed) at each instant.
+// One stretch of a log (on the uniform grid below) where no sample is missing and both wheels are
+// on laser 1's road: the model's inputs and the measured outputs (means removed) at each instant.
 // The model steps kSubsteps times per sample, its road input taken at each sub-step's position:
 // over one sample's travel (4-7 cm at 30-50 km/h) a wave near the wheel hop is not a straight
 // line, and a first-order hold over the whole sample would filter it like a damper.
@@ -95,11 +95,41 @@ bool road_at(const std::vector<double>& x, const std::vector<double>& h, double 
   return true;
 }
 
+// A log's samples on a uniform grid of the nominal period, each channel interpolated linearly
+// between the two samples around each instant: a real IMU's instants jitter, and the model steps
+// at one period. An instant whose neighbours are more than 2.5 periods apart (a lost sample or
+// more) is marked missing (NaN), which ends a segment.
+VehicleData uniform(const VehicleData& d, double dt) {
+  VehicleData u;
+  u.log_path = d.log_path;
+  u.road_x_m = d.road_x_m;
+  u.road_h_m = d.road_h_m;
+  if (d.t_s.size() < 2) return u;
+  std::vector<double> VehicleData::*const series[] = {
+      &VehicleData::axle_m, &VehicleData::speed_mps, &VehicleData::pitch_rad, &VehicleData::imu_x, &VehicleData::imu_z,
+      &VehicleData::gyro, &VehicleData::body_f, &VehicleData::body_r, &VehicleData::wheel_f, &VehicleData::wheel_r};
+  const size_t n = static_cast<size_t>(std::floor((d.t_s.back() - d.t_s.front()) / dt)) + 1;
+  size_t j = 0;
+  for (size_t k = 0; k < n; ++k) {
+    const double t = d.t_s.front() + static_cast<double>(k) * dt;
+    while (j + 2 < d.t_s.size() && d.t_s[j + 1] <= t) ++j;
+    const double span = d.t_s[j + 1] - d.t_s[j];
+    const bool ok = span > 0.0 && span <= 2.5 * dt && t >= d.t_s[j] && t <= d.t_s[j + 1];
+    const double w = ok ? (t - d.t_s[j]) / span : 0.0;
+    u.t_s.push_back(t);
+    for (size_t c = 0; c < std::size(series); ++c) {
+      const std::vector<double>& x = d.*series[c];
+      (u.*series[c]).push_back(ok ? x[j] + w * (x[j + 1] - x[j]) : std::nan(""));
+    }
+  }
+  return u;
+}
+
 std::vector<Segment> make_segments(const SystemConfig& c, const std::vector<VehicleData>& logs) {
   std::vector<Segment> out;
   const double dt = 1.0 / c.sensors.rate_hz, wb = c.vehicle.wheelbase_m;
   for (size_t k = 0; k < logs.size(); ++k) {
-    const VehicleData& d = logs[k];
+    const VehicleData d = uniform(logs[k], dt);
     // The road must be in path order for the lookup; a laser's points come in it.
     std::vector<double> rx, rh;
     for (size_t i = 0; i < d.road_x_m.size(); ++i)
@@ -107,10 +137,12 @@ std::vector<Segment> make_segments(const SystemConfig& c, const std::vector<Vehi
     // The x accelerometer's offset: what its mean over the log has beyond the speed's change.
     double offset = 0.0;
     if (d.t_s.size() > 1) {
+      const VehicleData& raw = logs[k];
       double sum = 0.0;
-      for (size_t i = 0; i < d.t_s.size(); ++i) sum += d.imu_x[i] * std::cos(d.pitch_rad[i]) + d.imu_z[i] * std::sin(d.pitch_rad[i]);
-      offset = sum / static_cast<double>(d.t_s.size()) -
-               (d.speed_mps.back() - d.speed_mps.front()) / (d.t_s.back() - d.t_s.front());
+      for (size_t i = 0; i < raw.t_s.size(); ++i)
+        sum += raw.imu_x[i] * std::cos(raw.pitch_rad[i]) + raw.imu_z[i] * std::sin(raw.pitch_rad[i]);
+      offset = sum / static_cast<double>(raw.t_s.size()) -
+               (raw.speed_mps.back() - raw.speed_mps.front()) / (raw.t_s.back() - raw.t_s.front());
     }
     Segment s;
     auto close = [&] {
@@ -137,12 +169,12 @@ std::vector<Segment> make_segments(const SystemConfig& c, const std::vector<Vehi
     std::vector<char> on(d.t_s.size());
     double h, sl;
     for (size_t i = 0; i < d.t_s.size(); ++i) {
-      on[i] = road_at(rx, rh, d.axle_m[i], &h, &sl) && road_at(rx, rh, d.axle_m[i] - wb, &h, &sl) && std::isfinite(d.imu_z[i]) && std::isfinite(d.gyro[i]) && std::isfinite(d.body_f[i]) &&
+      on[i] = std::isfinite(d.axle_m[i]) && road_at(rx, rh, d.axle_m[i], &h, &sl) &&
+              road_at(rx, rh, d.axle_m[i] - wb, &h, &sl) && std::isfinite(d.imu_z[i]) && std::isfinite(d.gyro[i]) && std::isfinite(d.body_f[i]) &&
               std::isfinite(d.body_r[i]) && std::isfinite(d.speed_mps[i]) && d.speed_mps[i] > c.estimator.min_speed_mps;
     }
     for (size_t i = 1; i + 1 < d.t_s.size(); ++i) {
-      const bool regular = std::abs(d.t_s[i] - d.t_s[i - 1] - dt) < 0.01 * dt && std::abs(d.t_s[i + 1] - d.t_s[i] - dt) < 0.01 * dt;
-      if (!(on[i - 1] && on[i] && on[i + 1] && regular)) { close(); continue; }
+      if (!(on[i - 1] && on[i] && on[i + 1])) { close(); continue; }
       if (s.t_s.empty()) { s.log = k; s.dt = dt; }
       // The longitudinal acceleration: the specific force turned to the road by the body's
       // pitch (the speed's own derivative steps at each GPS sample), less the x offset below.

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iterator>
+#include <random>
 
 #include "calibrate/vehicle_fit.hpp"
 #include "half_car_drive.hpp"
@@ -98,8 +100,11 @@ TEST(VehicleFit, FindsAnotherCarFromItsExactDriveAndBraking) {
   for (bool d : r.determined) EXPECT_TRUE(d);
   // Exact data: the fitted model leaves almost nothing of what the config's left (the gyro keeps
   // the braking's onset, above).
-  for (size_t k = 0; k < r.channels.size(); ++k)
-    if (r.channels[k] != "gyro_radps") EXPECT_LT(r.rms_after[k], 0.05 * r.rms_before[k]) << r.channels[k];
+  for (size_t k = 0; k < r.channels.size(); ++k) {
+    if (r.channels[k] != "gyro_radps") {
+      EXPECT_LT(r.rms_after[k], 0.05 * r.rms_before[k]) << r.channels[k];
+    }
+  }
 }
 
 TEST(VehicleFit, WithoutABrakingTheCgHeightIsNamedAndKept) {
@@ -114,6 +119,40 @@ TEST(VehicleFit, WithoutABrakingTheCgHeightIsNamedAndKept) {
   EXPECT_NEAR(value(r, "pitch_inertia_kgm2") / (1.15 * nominal.vehicle.pitch_inertia_kgm2), 1.0, 0.005);
   EXPECT_NEAR(value(r, "tyre_stiffness_npm") / (1.12 * nominal.vehicle.tyre_stiffness_npm), 1.0, 0.005);
   for (size_t k = 0; k < r.channels.size(); ++k) EXPECT_LT(r.rms_after[k], 0.05 * r.rms_before[k]) << r.channels[k];
+}
+
+TEST(VehicleFit, SamplesAtJitteredInstantsAndALostOneAreTakenAsTheyCame) {
+  // The same exact drive read at instants jittered by up to a fifth of a period (each value
+  // the exact series at its own instant), with one sample in every 500 lost.
+  const SystemConfig nominal;
+  const SystemConfig car = other_car(nominal);
+  const calib::VehicleData exact = exact_data(car, {}, 20.0);
+  calib::VehicleData jittered = exact;
+  std::vector<double>* series[] = {&jittered.axle_m, &jittered.speed_mps, &jittered.pitch_rad, &jittered.imu_x,
+                                   &jittered.imu_z, &jittered.gyro, &jittered.body_f, &jittered.body_r,
+                                   &jittered.wheel_f, &jittered.wheel_r};
+  const std::vector<double>* from[] = {&exact.axle_m, &exact.speed_mps, &exact.pitch_rad, &exact.imu_x,
+                                       &exact.imu_z, &exact.gyro, &exact.body_f, &exact.body_r,
+                                       &exact.wheel_f, &exact.wheel_r};
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> jitter(-0.001, 0.001);
+  for (auto* v : series) v->clear();
+  jittered.t_s.clear();
+  for (size_t i = 1; i + 1 < exact.t_s.size(); ++i) {
+    if (i % 500 == 0) continue;
+    const double t = exact.t_s[i] + jitter(rng);
+    const size_t j = t < exact.t_s[i] ? i - 1 : i;
+    const double w = (t - exact.t_s[j]) / (exact.t_s[j + 1] - exact.t_s[j]);
+    jittered.t_s.push_back(t);
+    for (size_t c = 0; c < std::size(series); ++c)
+      series[c]->push_back((*from[c])[j] + w * ((*from[c])[j + 1] - (*from[c])[j]));
+  }
+  const calib::VehicleFitResult r = calib::fit_vehicle(nominal, {jittered});
+  ASSERT_TRUE(r.ok) << r.refusal;
+  EXPECT_NEAR(value(r, "pitch_inertia_kgm2") / car.vehicle.pitch_inertia_kgm2, 1.0, 0.01);
+  EXPECT_NEAR(value(r, "front_suspension_stiffness_npm") / car.vehicle.front_suspension_stiffness_npm, 1.0, 0.01);
+  EXPECT_NEAR(value(r, "rear_suspension_damping_nspm") / car.vehicle.rear_suspension_damping_nspm, 1.0, 0.01);
+  EXPECT_NEAR(value(r, "tyre_stiffness_npm") / car.vehicle.tyre_stiffness_npm, 1.0, 0.01);
 }
 
 TEST(VehicleFit, ADriveTooShortIsRefusedWithItsLength) {
