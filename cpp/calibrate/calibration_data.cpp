@@ -154,15 +154,19 @@ VehicleData extract_vehicle_pass(const SystemConfig& config, const std::string& 
   std::vector<ImuSample> imu;  // waiting for their corner readings and body state
   CornerResampler resampler(2 * static_cast<int64_t>(std::llround(1e6 / config.sensors.rate_hz)));
   std::deque<CornerAccelSample> corners;
+  int64_t newest_corner = INT64_MIN;
   auto resolve = [&](bool all) {
     size_t used = 0;
     for (const ImuSample& s : imu) {
       if (!all && s.utime > est.newest_utime()) break;
-      while (!corners.empty() && corners.front().utime <= s.utime) {
+      // The corner samples up to the first at or after this instant (they may sample between
+      // the IMU's instants: the resampler interpolates), which may still be on its way.
+      while (!corners.empty() && newest_corner < s.utime) {
         resampler.push(corners.front());
+        newest_corner = corners.front().utime;
         corners.pop_front();
       }
-      if (!all && corners.empty()) break;  // the corner sample after it may still come
+      if (!all && newest_corner < s.utime) break;
       ++used;
       CornerAccelSample at;
       BodyState b;

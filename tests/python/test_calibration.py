@@ -325,3 +325,44 @@ def test_the_car_identification_refuses_too_little_driving_and_the_imus_flag(bin
     assert not (tmp_path / "calibrated.yaml").exists()
     r, _ = calibrate(bin_dir, nominal, [short], tmp_path, "--vehicle", "--imu")
     assert r.returncode == 2 and not (tmp_path / "calibrated.yaml").exists()
+
+
+def test_the_car_identification_takes_corners_that_sample_between_the_imus_instants(bin_dir, root, other_car_drives,
+                                                                                    tmp_path):
+    # GIVEN: one drive of the other car, and the same drive with the corner accelerometers
+    # sampling half a period later (another node, its own phase): each of their messages stamped
+    # 2.5 ms later, with the readings of that instant (the mean of the two around it)
+    _, logs = other_car_drives
+    events = list(lcm.EventLog(str(logs[0]), "r"))
+    corners = [i for i, ev in enumerate(events) if ev.channel == "CORNER_ACCEL"]
+    order = {i: k for k, i in enumerate(corners)}
+    shifted = tmp_path / "shifted.lcmlog"
+    out = lcm.EventLog(str(shifted), "w", overwrite=True)
+    for i, ev in enumerate(events):
+        data = ev.data
+        if ev.channel == "CORNER_ACCEL":
+            k = order[i]
+            if k + 1 == len(corners):
+                continue
+            m, after = decode_any(data), decode_any(events[corners[k + 1]].data)
+            m.utime += 2500
+            m.body_mps2 = [0.5 * (a + b) for a, b in zip(m.body_mps2, after.body_mps2)]
+            m.wheel_mps2 = [0.5 * (a + b) for a, b in zip(m.wheel_mps2, after.wheel_mps2)]
+            data = m.encode()
+        out.write_event(ev.timestamp, ev.channel, data)
+    out.close()
+    nominal = root / "config" / "paper_halfcar.yaml"
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    r0, j0 = calibrate(bin_dir, nominal, [logs[0]], tmp_path / "a", "--vehicle")
+    r1, j1 = calibrate(bin_dir, nominal, [shifted], tmp_path / "b", "--vehicle")
+    # THEN: both identify the car within 3 % of its values, from as many instants (the corners
+    # interpolated to the IMU's instants lose a little of their highest frequencies)
+    from roadprofile import _core
+    assert r0.returncode == 0 and r1.returncode == 0, (r0.stderr, r1.stderr)
+    assert j1["samples"] > 0.95 * j0["samples"]
+    true = _core.read_yaml(str(other_car_drives[0]))["vehicle"]
+    for j in (j0, j1):
+        for key, solved, determined in zip(j["keys"], j["solved"], j["determined"]):
+            if determined:
+                assert solved == pytest.approx(true[key], rel=0.03), key
