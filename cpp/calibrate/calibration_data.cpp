@@ -3,6 +3,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <deque>
@@ -18,16 +19,68 @@ namespace roadprofile::calib {
 namespace {
 
 // The inertial and speed channels of a log event into the estimator; false for another channel.
-bool feed_inertial(const SystemConfig& c, const lcm::LogEvent& ev, Estimator* est) {
+// A sensor message of a log, with the instant it was measured.
+struct Message {
+  std::string channel;
+  std::vector<uint8_t> bytes;
+  int64_t utime = 0;
+  const uint8_t* data() const { return bytes.data(); }
+  int size() const { return static_cast<int>(bytes.size()); }
+};
+
+// A log's sensor messages in the order they were measured, not in the order they arrived: each
+// node delays its messages by its own latency, and a calibration, which has the whole log, need
+// not lose what a live estimator's core would to that order. Other channels' messages and those
+// that do not decode are left out. *good_end: the byte up to which the log reads well.
+std::vector<Message> in_time_order(const SystemConfig& c, lcm::LogFile* log, long* good_end) {
+  std::vector<Message> out;
+  *good_end = 0;
+  while (const lcm::LogEvent* ev = log->readNextEvent()) {
+    *good_end = std::ftell(log->getFilePtr());
+    Message m;
+    bool ok = false;
+    if (ev->channel == c.sensors.imu_channel) {
+      ImuSample s;
+      ok = decode_imu(ev->data, ev->datalen, &s);
+      m.utime = s.utime;
+    } else if (ev->channel == c.sensors.corner_accel_channel) {
+      CornerAccelSample s;
+      ok = decode_corner_accel(ev->data, ev->datalen, &s);
+      m.utime = s.utime;
+    } else if (ev->channel == c.sensors.speed_channel) {
+      SpeedSample s;
+      ok = decode_speed(ev->data, ev->datalen, &s);
+      m.utime = s.utime;
+    } else {
+      for (const LaserParams& l : c.lasers) {
+        LaserSample s;
+        if (ev->channel == l.channel && decode_laser(ev->data, ev->datalen, 0, &s)) {
+          ok = true;
+          m.utime = s.utime;
+          break;
+        }
+      }
+    }
+    if (!ok) continue;
+    m.channel = ev->channel;
+    const auto* b = static_cast<const uint8_t*>(ev->data);
+    m.bytes.assign(b, b + ev->datalen);
+    out.push_back(std::move(m));
+  }
+  std::stable_sort(out.begin(), out.end(), [](const Message& a, const Message& b) { return a.utime < b.utime; });
+  return out;
+}
+
+bool feed_inertial(const SystemConfig& c, const Message& ev, Estimator* est) {
   if (ev.channel == c.sensors.imu_channel) {
     ImuSample s;
-    if (decode_imu(ev.data, ev.datalen, &s)) est->add_imu(s);
+    if (decode_imu(ev.data(), ev.size(), &s)) est->add_imu(s);
   } else if (ev.channel == c.sensors.corner_accel_channel) {
     CornerAccelSample s;
-    if (decode_corner_accel(ev.data, ev.datalen, &s)) est->add_corner_accel(s);
+    if (decode_corner_accel(ev.data(), ev.size(), &s)) est->add_corner_accel(s);
   } else if (ev.channel == c.sensors.speed_channel) {
     SpeedSample s;
-    if (decode_speed(ev.data, ev.datalen, &s)) est->add_speed(s);
+    if (decode_speed(ev.data(), ev.size(), &s)) est->add_speed(s);
   } else {
     return false;
   }
@@ -57,10 +110,10 @@ struct Laser1Run {
     return one;
   }
   // Laser 1's sample into the estimator: its valid profile point, if it made one.
-  bool add_laser1(const lcm::LogEvent& ev, double* x_m, double* h_m) {
+  bool add_laser1(const Message& ev, double* x_m, double* h_m) {
     LaserSample s;
     ProfilePoint p;
-    if (!decode_laser(ev.data, ev.datalen, 0, &s) || est.add_laser(s, &p) != InputResult::kAccepted || !p.valid) return false;
+    if (!decode_laser(ev.data(), ev.size(), 0, &s) || est.add_laser(s, &p) != InputResult::kAccepted || !p.valid) return false;
     *x_m = p.distance_m;
     *h_m = p.height_m;
     return true;
@@ -104,16 +157,16 @@ PassData extract_pass_kalman(const SystemConfig& config, const std::string& path
     }
   };
   long good_end = 0;
-  while (const lcm::LogEvent* ev = log.readNextEvent()) {
-    good_end = std::ftell(log.getFilePtr());
+  for (const Message& msg : in_time_order(two, &log, &good_end)) {
+    const Message* ev = &msg;
     const std::string& ch = ev->channel;
     if (feed_inertial(two, *ev, &est)) {
     } else if (ch == ch1) {
       LaserSample s;
-      if (decode_laser(ev->data, ev->datalen, 0, &s)) est.add_laser(s, &p);
+      if (decode_laser(ev->data(), ev->size(), 0, &s)) est.add_laser(s, &p);
     } else if (ch == ch2) {
       LaserSample s;
-      if (decode_laser(ev->data, ev->datalen, 1, &s)) {
+      if (decode_laser(ev->data(), ev->size(), 1, &s)) {
         if (s.valid && s.distance_m >= l2.range_min_m && s.distance_m <= l2.range_max_m) {
           ranges2.emplace_back(s.utime, s.distance_m);
           est.add_laser(s, &p);
@@ -188,18 +241,18 @@ VehicleData extract_vehicle_pass(const SystemConfig& config, const std::string& 
   };
   const std::string& ch1 = one.lasers[0].channel;
   long good_end = 0;
-  while (const lcm::LogEvent* ev = log.readNextEvent()) {
-    good_end = std::ftell(log.getFilePtr());
+  for (const Message& msg : in_time_order(config, &log, &good_end)) {
+    const Message* ev = &msg;
     const std::string& ch = ev->channel;
     if (ch == config.sensors.imu_channel) {
       ImuSample s;
-      if (decode_imu(ev->data, ev->datalen, &s)) {
+      if (decode_imu(ev->data(), ev->size(), &s)) {
         est.add_imu(s);
         if (imu.empty() || s.utime > imu.back().utime) imu.push_back(s);
       }
     } else if (ch == config.sensors.corner_accel_channel) {
       CornerAccelSample s;
-      if (decode_corner_accel(ev->data, ev->datalen, &s)) {
+      if (decode_corner_accel(ev->data(), ev->size(), &s)) {
         est.add_corner_accel(s);
         if (corners.empty() || s.utime > corners.back().utime) corners.push_back(s);
       }
@@ -256,8 +309,8 @@ PassData extract_pass(const SystemConfig& config, const std::string& path, int l
     }
     pending2.resize(kept);
   };
-  while (const lcm::LogEvent* ev = log.readNextEvent()) {
-    good_end = std::ftell(log.getFilePtr());
+  for (const Message& msg : in_time_order(config, &log, &good_end)) {
+    const Message* ev = &msg;
     const std::string& ch = ev->channel;
     if (feed_inertial(config, *ev, &est)) {
     } else if (ch == ch1) {
@@ -268,7 +321,7 @@ PassData extract_pass(const SystemConfig& config, const std::string& path, int l
       }
     } else if (ch == ch2) {
       LaserSample s;
-      if (decode_laser(ev->data, ev->datalen, 1, &s)) {
+      if (decode_laser(ev->data(), ev->size(), 1, &s)) {
         if (s.valid && s.distance_m >= l2.range_min_m && s.distance_m <= l2.range_max_m)
           pending2.push_back({s.utime, s.distance_m});
         else

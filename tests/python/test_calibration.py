@@ -366,3 +366,33 @@ def test_the_car_identification_takes_corners_that_sample_between_the_imus_insta
         for key, solved, determined in zip(j["keys"], j["solved"], j["determined"]):
             if determined:
                 assert solved == pytest.approx(true[key], rel=0.03), key
+
+
+def test_calibrations_take_a_log_whose_sensors_arrived_late_as_they_were_measured(bin_dir, root, sim_log, perturbed,
+                                                                                   other_car_drives, tmp_path):
+    # GIVEN: calibration drives as a car's sensor network delivers them (each channel delayed by
+    # its own exponential latency of mean 20 ms, capped at 150 ms, each keeping its order), and
+    # the same drives in order
+    from roadprofile.sim.network_latency import delay_log
+    _, car_logs = other_car_drives
+    bump_logs = [sim_log(f"cal{v}_31", "--road", "bump", "--speed-kph", v, "--seed", "31") for v in ("20", "40")]
+    late = []
+    for i, log in enumerate(car_logs + bump_logs):
+        late.append(tmp_path / f"late{i}.lcmlog")
+        delay_log(str(log), str(late[-1]), seed=i)
+    for name in ("a", "b", "c", "d"):
+        (tmp_path / name).mkdir()
+    # WHEN: both are calibrated, the laser and the car's model
+    nominal = root / "config" / "paper_halfcar.yaml"
+    runs = [calibrate(bin_dir, perturbed, bump_logs, tmp_path / "a"), calibrate(bin_dir, perturbed, late[2:], tmp_path / "b"),
+            calibrate(bin_dir, nominal, car_logs, tmp_path / "c", "--vehicle"),
+            calibrate(bin_dir, nominal, late[:2], tmp_path / "d", "--vehicle")]
+    # THEN: the late logs give what the ordered ones give (the calibration orders each log's
+    # messages by their instant: nothing is lost to the order they came in)
+    for r, _ in runs:
+        assert r.returncode == 0, r.stderr
+    (_, a), (_, b), (_, c), (_, d) = runs
+    assert np.all(np.abs(np.array(b["solved"][:3]) - a["solved"][:3]) <= 0.1 * np.array(a["sigma"][:3])), (a, b)
+    assert d["samples"] >= 0.999 * c["samples"]
+    for key, x, y in zip(c["keys"], c["solved"], d["solved"]):
+        assert y == pytest.approx(x, rel=0.005), key
