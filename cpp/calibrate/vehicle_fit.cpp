@@ -401,6 +401,7 @@ VehicleFitResult fit_vehicle(const SystemConfig& c, const std::vector<VehicleDat
   tau.fill(1.0);
   ceres::Solver::Summary summary;
   std::unique_ptr<ceres::Problem> problem;
+  ceres::ResidualBlockId data_block = nullptr;
   // Twice: once against the config's residuals, then with each channel's sigma what the fitted
   // model leaves, widened by its correlation time, so that the data weigh against the priors
   // as much as they know and the covariance is in the residuals' own scale.
@@ -413,7 +414,7 @@ VehicleFitResult fit_vehicle(const SystemConfig& c, const std::vector<VehicleDat
         new OutputError{sim, sigma, channels});
     cost->AddParameterBlock(kParams);
     cost->SetNumResiduals(static_cast<int>(compared) * channels);
-    problem->AddResidualBlock(cost, nullptr, d.data());
+    data_block = problem->AddResidualBlock(cost, nullptr, d.data());
     Eigen::MatrixXd a = Eigen::MatrixXd::Zero(kParams, kParams);
     for (int i = 0; i < kParams; ++i) a(i, i) = 1.0 / prior[static_cast<size_t>(i)];
     problem->AddResidualBlock(new ceres::NormalPrior(a, Eigen::VectorXd::Zero(kParams)), nullptr, d.data());
@@ -437,16 +438,46 @@ VehicleFitResult fit_vehicle(const SystemConfig& c, const std::vector<VehicleDat
   std::vector<int> free;
   for (int i = 0; i < kParams; ++i)
     if (!fixed[static_cast<size_t>(i)]) free.push_back(i);
+  // The covariance counts what the residuals share: the road from laser 1 is one input to every
+  // output, so its errors move them all together, and each for a while. A sandwich over blocks
+  // of one second (Newey-West's with the blocks' own sums) takes that in where the Gauss-Newton
+  // covariance H^-1 would count every sample of every output as independent:
+  //   cov = H^-1 (sum_b g_b g_b^T + prior) H^-1,  H = J^T J + prior,  g_b = J_b^T r_b.
   Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(kParams, kParams);
   {
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    co.null_space_rank = -1;
-    ceres::Covariance covariance(co);
-    std::vector<std::pair<const double*, const double*>> blocks = {{d.data(), d.data()}};
+    ceres::Problem::EvaluateOptions eo;
+    eo.residual_blocks = {data_block};
+    eo.num_threads = 1;
+    std::vector<double> res;
+    ceres::CRSMatrix jac;
     const long nf = static_cast<long>(free.size());
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cm(nf, nf);
-    if (!covariance.Compute(blocks, problem.get()) || !covariance.GetCovarianceBlockInTangentSpace(d.data(), d.data(), cm.data())) {
+    if (!problem->Evaluate(eo, nullptr, &res, nullptr, &jac) || jac.num_cols != nf) {
+      r.refusal = "the fit's covariance could not be computed";
+      return r;
+    }
+    Eigen::MatrixXd h = Eigen::MatrixXd::Zero(nf, nf), meat = Eigen::MatrixXd::Zero(nf, nf);
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(nf), row(nf);
+    const size_t per_block = static_cast<size_t>(channels) * static_cast<size_t>(std::lround(fs));
+    for (int i = 0; i < jac.num_rows; ++i) {
+      row.setZero();
+      for (int k = jac.rows[static_cast<size_t>(i)]; k < jac.rows[static_cast<size_t>(i) + 1]; ++k)
+        row(jac.cols[static_cast<size_t>(k)]) = jac.values[static_cast<size_t>(k)];
+      h += row * row.transpose();
+      g += row * res[static_cast<size_t>(i)];
+      if ((static_cast<size_t>(i) + 1) % per_block == 0 || i + 1 == jac.num_rows) {
+        meat += g * g.transpose();
+        g.setZero();
+      }
+    }
+    for (long a = 0; a < nf; ++a) {
+      const double lambda = 1.0 / (prior[static_cast<size_t>(free[static_cast<size_t>(a)])] *
+                                   prior[static_cast<size_t>(free[static_cast<size_t>(a)])]);
+      h(a, a) += lambda;
+      meat(a, a) += lambda;
+    }
+    const Eigen::MatrixXd hinv = h.ldlt().solve(Eigen::MatrixXd::Identity(nf, nf));
+    const Eigen::MatrixXd cm = hinv * meat * hinv;
+    if (!cm.allFinite()) {
       r.refusal = "the fit's covariance could not be computed";
       return r;
     }

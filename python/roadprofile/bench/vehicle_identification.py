@@ -116,6 +116,7 @@ def main(argv=None) -> dict:
                median_error=np.median(e, axis=0).tolist(), worst_error=e.max(axis=0).tolist(),
                within_target_or_3_sigma=np.mean((e <= TARGET_PARAM) | np.array(in3), axis=0).tolist(),
                within_3_sigma=np.mean(np.array(in3), axis=0).tolist(), median_solve_s=float(np.median(times)),
+               errors=np.array(rel_err).tolist(),  # per run, identified / true - 1
                profile={m: prof[m] for m in modes})
     print(f"\nThe car's model from three 200 m drives (ISO C at 30 and 50 km/h, one braking at 3 m/s^2), {a.runs} runs, "
           f"each parameter 10-20 % off the config: {len(rel_err)} solved, {np.median(times):.2f} s per identification "
