@@ -586,7 +586,8 @@ std::string vehicle_summary(const VehicleFitResult& r) {
   }
   s << "  from " << r.samples << " instants (" << std::setprecision(1) << r.compared_s << " s), " << r.iterations << " iterations, " << std::setprecision(2) << r.solve_s << " s\n";
   s << "  residual RMS per output, the config's model -> the fitted one (datasheet noise), and how long\n"
-       "  its residual stays correlated (the sigmas count one independent sample per that time):\n";
+       "  its residual stays correlated (its weight counts one sample per that time; the sigmas come from\n"
+       "  one-second blocks of all outputs together):\n";
   for (size_t k = 0; k < r.channels.size(); ++k)
     s << "    " << std::left << std::setw(18) << r.channels[k] << std::right << std::setprecision(5) << r.rms_before[k]
       << " -> " << r.rms_after[k] << " (" << r.noise[k] << "); correlated over " << std::setprecision(3)
