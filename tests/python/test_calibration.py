@@ -233,20 +233,35 @@ def test_the_imu_calibrations_readings_are_plotted(bin_dir, root, tmp_path):
     assert png.stat().st_size > 20_000
 
 
-def test_the_imu_calibration_takes_corners_that_sample_between_the_imus_instants(bin_dir, root, tmp_path):
-    # GIVEN: a start with the IMU pitched 1.5 deg, and the same log with the corner accelerometers
-    # stamped half a sample period later (another node, its own phase)
-    log = _start(root, tmp_path, 1.5, 4)
-    shifted = tmp_path / "shifted.lcmlog"
-    out = lcm.EventLog(str(shifted), "w", overwrite=True)
-    for ev in lcm.EventLog(str(log), "r"):
+def _corners_half_a_period_later(log, dst):
+    """dst: log with the corner accelerometers sampling half a period (2.5 ms) after the IMU
+    (another node, its own phase): each corner message stamped 2.5 ms later, with the readings of
+    that instant (the mean of the two around it; the last one dropped)."""
+    events = list(lcm.EventLog(str(log), "r"))
+    corners = [i for i, ev in enumerate(events) if ev.channel == "CORNER_ACCEL"]
+    order = {i: k for k, i in enumerate(corners)}
+    out = lcm.EventLog(str(dst), "w", overwrite=True)
+    for i, ev in enumerate(events):
         data = ev.data
         if ev.channel == "CORNER_ACCEL":
-            m = decode_any(data)
+            k = order[i]
+            if k + 1 == len(corners):
+                continue
+            m, after = decode_any(data), decode_any(events[corners[k + 1]].data)
             m.utime += 2500
+            m.body_mps2 = [0.5 * (a + b) for a, b in zip(m.body_mps2, after.body_mps2)]
+            m.wheel_mps2 = [0.5 * (a + b) for a, b in zip(m.wheel_mps2, after.wheel_mps2)]
             data = m.encode()
         out.write_event(ev.timestamp, ev.channel, data)
     out.close()
+    return dst
+
+
+def test_the_imu_calibration_takes_corners_that_sample_between_the_imus_instants(bin_dir, root, tmp_path):
+    # GIVEN: a start with the IMU pitched 1.5 deg, and the same log with the corner accelerometers
+    # sampling half a period later (another node, its own phase)
+    log = _start(root, tmp_path, 1.5, 4)
+    shifted = _corners_half_a_period_later(log, tmp_path / "shifted.lcmlog")
     cfg = root / "config" / "paper_halfcar.yaml"
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
@@ -330,27 +345,9 @@ def test_the_car_identification_refuses_too_little_driving_and_the_imus_flag(bin
 def test_the_car_identification_takes_corners_that_sample_between_the_imus_instants(bin_dir, root, other_car_drives,
                                                                                     tmp_path):
     # GIVEN: one drive of the other car, and the same drive with the corner accelerometers
-    # sampling half a period later (another node, its own phase): each of their messages stamped
-    # 2.5 ms later, with the readings of that instant (the mean of the two around it)
+    # sampling half a period later (another node, its own phase)
     _, logs = other_car_drives
-    events = list(lcm.EventLog(str(logs[0]), "r"))
-    corners = [i for i, ev in enumerate(events) if ev.channel == "CORNER_ACCEL"]
-    order = {i: k for k, i in enumerate(corners)}
-    shifted = tmp_path / "shifted.lcmlog"
-    out = lcm.EventLog(str(shifted), "w", overwrite=True)
-    for i, ev in enumerate(events):
-        data = ev.data
-        if ev.channel == "CORNER_ACCEL":
-            k = order[i]
-            if k + 1 == len(corners):
-                continue
-            m, after = decode_any(data), decode_any(events[corners[k + 1]].data)
-            m.utime += 2500
-            m.body_mps2 = [0.5 * (a + b) for a, b in zip(m.body_mps2, after.body_mps2)]
-            m.wheel_mps2 = [0.5 * (a + b) for a, b in zip(m.wheel_mps2, after.wheel_mps2)]
-            data = m.encode()
-        out.write_event(ev.timestamp, ev.channel, data)
-    out.close()
+    shifted = _corners_half_a_period_later(logs[0], tmp_path / "shifted.lcmlog")
     nominal = root / "config" / "paper_halfcar.yaml"
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
