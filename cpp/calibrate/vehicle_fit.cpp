@@ -325,22 +325,12 @@ VehicleFitResult fit_vehicle(const SystemConfig& c, const std::vector<VehicleDat
   std::array<double, kParams> prior;
   prior.fill(v.model_sigma_fraction);
   prior[kCgHeight] = std::max(v.cg_height_sigma_m / v.cg_height_m, 1e-6);
-  // The braking moment needs some longitudinal acceleration; the tyre the wheel accelerometers.
-  double ax2 = 0.0;
-  for (const Segment& s : segs)
-    for (size_t i = s.first_compared; i < s.t_s.size(); ++i) ax2 += s.accel_x[i * kSubsteps] * s.accel_x[i * kSubsteps];
-  const double ax_rms = std::sqrt(ax2 / static_cast<double>(compared));
+  // The tyre's stiffness needs the wheel accelerometers. (What else the drives cannot tell, the
+  // CG height without a braking, say, their sigma after the fit says.)
   std::array<bool, kParams> fixed{};
   if (!wheels) {
     fixed[kTyre] = true;
     r.not_determined_why.push_back(std::string(kKeys[kTyre]) + ": no wheel accelerometers in the logs");
-  }
-  if (ax_rms < 0.3) {
-    fixed[kCgHeight] = true;
-    std::ostringstream why;
-    why << std::setprecision(2) << kKeys[kCgHeight] << ": the car hardly accelerated or braked (" << ax_rms
-        << " m/s^2 RMS; give a drive with a braking)";
-    r.not_determined_why.push_back(why.str());
   }
   r.not_determined_why.push_back("body_mass_kg, the unsprung masses, tyre_damping_nspm, wheelbase_m: kept (accelerations "
                                  "fix the others relative to the body's mass; weigh the car and measure the wheelbase)");
@@ -502,7 +492,8 @@ VehicleFitResult fit_vehicle(const SystemConfig& c, const std::vector<VehicleDat
       if (!fixed[static_cast<size_t>(i)])
         r.not_determined_why.push_back(std::string(kKeys[i]) + ": these drives say little about it (sigma " +
                                        std::to_string(static_cast<int>(std::lround(100 * s_rel))) + " % against a prior of " +
-                                       std::to_string(static_cast<int>(std::lround(100 * prior[static_cast<size_t>(i)]))) + " %)");
+                                       std::to_string(static_cast<int>(std::lround(100 * prior[static_cast<size_t>(i)]))) + " %" +
+                                       (i == kCgHeight ? "; it acts through the pitch of braking: give a drive with one)" : ")"));
     }
     r.solved.push_back(param_ref(fitted, i));
     r.sigma.push_back(det ? param_ref(fitted, i) * s_rel : nom * prior[static_cast<size_t>(i)]);

@@ -113,7 +113,8 @@ TEST(VehicleFit, WithoutABrakingTheCgHeightIsNamedAndKept) {
   ASSERT_TRUE(r.ok) << r.refusal;
   EXPECT_EQ(value(r, "cg_height_m"), nominal.vehicle.cg_height_m);
   bool named = false;
-  for (const std::string& w : r.not_determined_why) named |= w.rfind("cg_height_m: the car hardly accelerated", 0) == 0;
+  for (const std::string& w : r.not_determined_why)
+    named |= w.rfind("cg_height_m: these drives say little about it", 0) == 0 && w.find("braking") != std::string::npos;
   EXPECT_TRUE(named);
   // The rest is still found, and the model then leaves almost nothing.
   EXPECT_NEAR(value(r, "pitch_inertia_kgm2") / (1.15 * nominal.vehicle.pitch_inertia_kgm2), 1.0, 0.005);
