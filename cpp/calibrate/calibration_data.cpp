@@ -38,29 +38,7 @@ std::vector<Message> in_time_order(const SystemConfig& c, lcm::LogFile* log, lon
   while (const lcm::LogEvent* ev = log->readNextEvent()) {
     *good_end = std::ftell(log->getFilePtr());
     Message m;
-    bool ok = false;
-    if (ev->channel == c.sensors.imu_channel) {
-      ImuSample s;
-      ok = decode_imu(ev->data, ev->datalen, &s);
-      m.utime = s.utime;
-    } else if (ev->channel == c.sensors.corner_accel_channel) {
-      CornerAccelSample s;
-      ok = decode_corner_accel(ev->data, ev->datalen, &s);
-      m.utime = s.utime;
-    } else if (ev->channel == c.sensors.speed_channel) {
-      SpeedSample s;
-      ok = decode_speed(ev->data, ev->datalen, &s);
-      m.utime = s.utime;
-    } else {
-      for (const LaserParams& l : c.lasers) {
-        LaserSample s;
-        if (ev->channel == l.channel && decode_laser(ev->data, ev->datalen, 0, &s)) {
-          ok = true;
-          m.utime = s.utime;
-          break;
-        }
-      }
-    }
+    const bool ok = sensor_utime(c, ev->channel, ev->data, ev->datalen, &m.utime);
     if (!ok) continue;
     m.channel = ev->channel;
     const auto* b = static_cast<const uint8_t*>(ev->data);

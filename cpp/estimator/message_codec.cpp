@@ -79,6 +79,35 @@ bool decode_laser(const void* data, int size, int laser_index, LaserSample* out)
   return true;
 }
 
+bool sensor_utime(const SystemConfig& c, const std::string& channel, const void* data, int size, int64_t* utime) {
+  if (channel == c.sensors.imu_channel) {
+    ImuSample s;
+    if (!decode_imu(data, size, &s)) return false;
+    *utime = s.utime;
+    return true;
+  }
+  if (channel == c.sensors.corner_accel_channel) {
+    CornerAccelSample s;
+    if (!decode_corner_accel(data, size, &s)) return false;
+    *utime = s.utime;
+    return true;
+  }
+  if (channel == c.sensors.speed_channel) {
+    SpeedSample s;
+    if (!decode_speed(data, size, &s)) return false;
+    *utime = s.utime;
+    return true;
+  }
+  for (const LaserParams& l : c.lasers) {
+    LaserSample s;
+    if (channel == l.channel && decode_laser(data, size, 0, &s)) {
+      *utime = s.utime;
+      return true;
+    }
+  }
+  return false;
+}
+
 void encode_profile(const ProfilePoint& p, const std::string& sensor_id, std::vector<uint8_t>* buf) {
   road_profile_t m;
   m.utime = p.utime;

@@ -16,6 +16,9 @@ bool decode_imu(const void* data, int size, ImuSample* out);
 bool decode_corner_accel(const void* data, int size, CornerAccelSample* out);
 bool decode_speed(const void* data, int size, SpeedSample* out);
 bool decode_laser(const void* data, int size, int laser_index, LaserSample* out);
+// The instant a message of one of the config's sensor channels (IMU, corners, speed, a laser)
+// was measured; false for another channel or a message that does not decode.
+bool sensor_utime(const SystemConfig& c, const std::string& channel, const void* data, int size, int64_t* utime);
 
 // Encoders write into `buf` (resized as needed; reused between calls, so no allocation once warm).
 void encode_profile(const ProfilePoint& p, const std::string& sensor_id, std::vector<uint8_t>* buf);
