@@ -43,7 +43,8 @@ constexpr double kTraceS = 10.0;
 // (zero phase), well above the wheel hop (about 10 Hz).
 constexpr double kModelBandHz = 20.0;
 
-// Zero-phase Gaussian low-pass of one channel's series, -3 dB at kModelBandHz.
+// Zero-phase Gaussian low-pass of one channel's series, half its amplitude (-6 dB) at kModelBandHz:
+// exp(-(2 pi f sigma)^2 / 2) = 1/2 at sigma = sqrt(2 ln 2) / (2 pi f) = 0.1874 / f.
 void lowpass(std::vector<double>* x, double fs) {
   if (x->size() < 3) return;
   const double sigma = 0.1874 * fs / kModelBandHz;  // samples
