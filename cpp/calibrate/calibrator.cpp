@@ -394,22 +394,17 @@ SystemConfig calibrated_config(const SystemConfig& config, int laser2, const Cal
 
 std::string calibrated_config_text(const std::string& source, const SystemConfig& calibrated, int laser2,
                                    bool time_offset_solved) {
-  auto num = [](double v) {
-    char b[40];
-    std::snprintf(b, sizeof b, "%.8g", v);
-    return std::string(b);
-  };
   const LaserParams& l = calibrated.lasers[static_cast<size_t>(laser2)];
   std::string t = source;
-  t = set_yaml_value(t, "lasers", l.sensor_id, "beam_angle_from_vertical_deg", num(l.beam_angle_from_vertical_deg));
-  t = set_yaml_value(t, "lasers", l.sensor_id, "ahead_of_front_axle_m", num(l.ahead_of_front_axle_m));
-  t = set_yaml_value(t, "lasers", l.sensor_id, "mount_height_m", num(l.mount_height_m));
+  t = set_yaml_value(t, "lasers", l.sensor_id, "beam_angle_from_vertical_deg", yaml_number(l.beam_angle_from_vertical_deg));
+  t = set_yaml_value(t, "lasers", l.sensor_id, "ahead_of_front_axle_m", yaml_number(l.ahead_of_front_axle_m));
+  t = set_yaml_value(t, "lasers", l.sensor_id, "mount_height_m", yaml_number(l.mount_height_m));
   // The values' 1-sigma is now the calibration's (the prior of a later calibration).
-  t = set_yaml_value(t, "lasers", l.sensor_id, "beam_angle_sigma_deg", num(l.beam_angle_sigma_deg));
-  t = set_yaml_value(t, "lasers", l.sensor_id, "ahead_of_front_axle_sigma_m", num(l.ahead_of_front_axle_sigma_m));
-  t = set_yaml_value(t, "lasers", l.sensor_id, "mount_height_sigma_m", num(l.mount_height_sigma_m));
-  if (time_offset_solved) t = set_yaml_value(t, "sensors", "", "laser_time_offset_s", num(calibrated.sensors.laser_time_offset_s));
-  t = set_yaml_value(t, "estimator", "", "accel_x_offset_mps2", num(calibrated.estimator.accel_x_offset_mps2));
+  t = set_yaml_value(t, "lasers", l.sensor_id, "beam_angle_sigma_deg", yaml_number(l.beam_angle_sigma_deg));
+  t = set_yaml_value(t, "lasers", l.sensor_id, "ahead_of_front_axle_sigma_m", yaml_number(l.ahead_of_front_axle_sigma_m));
+  t = set_yaml_value(t, "lasers", l.sensor_id, "mount_height_sigma_m", yaml_number(l.mount_height_sigma_m));
+  if (time_offset_solved) t = set_yaml_value(t, "sensors", "", "laser_time_offset_s", yaml_number(calibrated.sensors.laser_time_offset_s));
+  t = set_yaml_value(t, "estimator", "", "accel_x_offset_mps2", yaml_number(calibrated.estimator.accel_x_offset_mps2));
   // What the estimator will read from it.
   const SystemConfig back = parse_config(t, "the calibrated config");
   const LaserParams& b = back.lasers[static_cast<size_t>(laser2)];

@@ -239,13 +239,8 @@ ImuMountResult solve_imu_mount(const SystemConfig& c, const std::vector<ImuMount
 }
 
 std::string imu_calibrated_config_text(const std::string& source, const ImuMountResult& r) {
-  auto num = [](double x) {
-    char b[40];
-    std::snprintf(b, sizeof b, "%.8g", x);
-    return std::string(b);
-  };
-  std::string t = set_yaml_value(source, "sensors", "", "imu_pitch_deg", num(r.pitch_rad / kDeg));
-  if (r.have_standstill) t = set_yaml_value(t, "estimator", "", "accel_x_offset_mps2", num(r.accel_x_offset_mps2));
+  std::string t = set_yaml_value(source, "sensors", "", "imu_pitch_deg", yaml_number(r.pitch_rad / kDeg));
+  if (r.have_standstill) t = set_yaml_value(t, "estimator", "", "accel_x_offset_mps2", yaml_number(r.accel_x_offset_mps2));
   const SystemConfig back = parse_config(t, "the calibrated config");
   auto same = [](double a, double b) { return std::abs(a - b) <= 1e-7 * std::max(1.0, std::abs(b)); };
   if (!same(back.sensors.imu_pitch_deg, r.pitch_rad / kDeg) ||

@@ -546,14 +546,9 @@ VehicleFitResult fit_vehicle(const SystemConfig& c, const std::vector<VehicleDat
 }
 
 std::string vehicle_calibrated_config_text(const std::string& source, const VehicleFitResult& r) {
-  auto num = [](double x) {
-    char b[40];
-    std::snprintf(b, sizeof b, "%.6g", x);
-    return std::string(b);
-  };
   std::string t = source;
   for (size_t i = 0; i < r.keys.size(); ++i)
-    if (r.determined[i]) t = set_yaml_value(t, "vehicle", "", r.keys[i], num(r.solved[i]));
+    if (r.determined[i]) t = set_yaml_value(t, "vehicle", "", r.keys[i], yaml_number(r.solved[i]));
   const SystemConfig back = parse_config(t, "the calibrated config");
   VehicleParams v = back.vehicle;
   for (size_t i = 0; i < r.keys.size(); ++i) {

@@ -1,5 +1,6 @@
 #include "config/yaml_edit.hpp"
 
+#include <cstdio>
 #include <sstream>
 #include <vector>
 
@@ -31,6 +32,12 @@ bool key_line(const std::string& line, const std::string& key, size_t* value_beg
   return true;
 }
 }  // namespace
+
+std::string yaml_number(double x) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.8g", x);
+  return std::string(b);
+}
 
 std::string set_yaml_value(const std::string& text, const std::string& section, const std::string& item_id,
                            const std::string& key, const std::string& value) {
