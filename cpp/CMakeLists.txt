@@ -56,6 +56,7 @@ set_target_properties(_plant PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_SOURC
 
 # The in-car estimator process (LCM I/O around the core).
 add_library(rp_estimator_node STATIC estimator/message_codec.cpp estimator/estimator_node.cpp estimator/offline_travel.cpp
+            estimator/measured_order.cpp
             estimator/channel_socket_filter.cpp estimator/log_file_check.cpp estimator/output_file.cpp)
 target_link_libraries(rp_estimator_node PUBLIC rp_core roadprofile_lcmtypes lcm)
 add_executable(roadprofile-estimator estimator/main.cpp)

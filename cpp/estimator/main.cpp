@@ -19,6 +19,7 @@
 #include "config/config_loader.hpp"
 #include "estimator/channel_socket_filter.hpp"
 #include "estimator/log_file_check.hpp"
+#include "estimator/measured_order.hpp"
 #include "estimator/offline_travel.hpp"
 #include "estimator/command_line.hpp"
 #include "estimator/output_file.hpp"
@@ -101,12 +102,15 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
   const auto t0 = std::chrono::steady_clock::now();
   long next_report = file_size / 10;
   long good_end = 0;  // where the last complete event ended
+  // --offline has the whole log: the estimator gets its messages in the order they were measured.
+  MeasuredOrder measured(config, [&](const std::string& ch, const void* data, int size) { node.on_message(ch, data, size); });
   while (const lcm::LogEvent* ev = in.readNextEvent()) {
     good_end = std::ftell(in.getFilePtr());
     ts = ev->timestamp;
     if (out.writeEvent(const_cast<lcm::LogEvent*>(ev)) != 0) target.fail(errno);  // inputs copied through
     if (!target.ok()) break;
-    node.on_message(ev->channel, ev->data, ev->datalen);
+    if (offline) measured.add(ev->channel, ev->data, ev->datalen, ts);
+    else node.on_message(ev->channel, ev->data, ev->datalen);
     node.on_clock(ts);
     ++n_in;
     if (!quiet && file_size > 50'000'000 && std::ftell(in.getFilePtr()) > next_report) {
@@ -114,6 +118,7 @@ int replay(const SystemConfig& config, const std::string& in_path, const std::st
       next_report += file_size / 10;
     }
   }
+  measured.flush();
   node.finish();
   if (target.ok() && (std::fflush(out.getFilePtr()) != 0 || std::ferror(out.getFilePtr()))) target.fail(errno);
   if (!target.ok()) {

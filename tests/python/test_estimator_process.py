@@ -119,8 +119,9 @@ def test_corner_messages_after_the_lasers_of_their_instant_change_nothing(bin_di
 
 def test_offline_mode_is_as_accurate_and_holds_the_position_better_at_10_kph(bin_dir, sim_log, tmp_path):
     """--offline smooths the speed over the whole log: at 10 km/h the road position over any 10 m
-    is within the 8 cm target on every seed (the causal filter's start-up is near it); heights and
-    validity are exactly the default mode's (only the reported positions change)."""
+    is within the 8 cm target on every seed (the causal filter's start-up is near it). Its heights
+    are the default mode's, but for the order: --offline takes the messages in the order they were
+    measured, so the GPS, which comes 0.1 s late, no longer marks the samples before it invalid."""
     drift, drift_causal = [], []
     for seed in (11, 12, 13):
         log = sim_log(f"bump10_{seed}", "--road", "bump", "--speed-kph", "10", "--seed", str(seed))
@@ -132,9 +133,10 @@ def test_offline_mode_is_as_accurate_and_holds_the_position_better_at_10_kph(bin
             out[name] = score_log(str(o), bump=BUMP)["lasers"]
         for sid in out["default"]:
             d, f = out["default"][sid], out["offline"][sid]
-            assert f.valid_fraction == d.valid_fraction
-            assert f.rms_mm == d.rms_mm and f.after_bump_rms_mm == d.after_bump_rms_mm
-            assert f.bump_height_error_mm == d.bump_height_error_mm
+            assert f.valid_fraction >= d.valid_fraction
+            # The same heave and pitch; the speed's samples come in at other points of the stream.
+            assert f.rms_mm <= 1.05 * d.rms_mm and f.after_bump_rms_mm <= 1.05 * d.after_bump_rms_mm
+            assert abs(f.bump_height_error_mm - d.bump_height_error_mm) < 0.1
         drift.append(max(v.position_drift_10m_cm for v in out["offline"].values()))
         drift_causal.append(max(v.position_drift_10m_cm for v in out["default"].values()))
     assert max(drift) < 8.0, drift

@@ -1,4 +1,4 @@
-"""Mode kalman under a realistic sensor network: each channel's messages delayed by an exponential
+"""Mode kalman, and either mode's --offline, under a realistic sensor network: each channel's messages delayed by an exponential
 latency (mean 20 ms, at most 150 ms), each channel keeping its order. A plant log, rewritten as the
 network would deliver it, replayed by the real binary: no valid point is lost to arrival order and
 the profile is as good as in order."""
@@ -36,3 +36,17 @@ def test_kalman_loses_no_valid_point_to_network_latency(sim_log, tmp_path):
     assert delayed["rms_mm"] <= 1.2 * in_order["rms_mm"]
     # A point waits for its instant's inertial and laser messages at most: the window is 0.3 s.
     assert delayed["waits_ms"].max() < 300.0
+
+
+def test_offline_loses_no_valid_point_to_network_latency(sim_log, tmp_path):
+    # The default mode live marks a laser sample invalid when its inertial data come after it;
+    # --offline has the whole log and takes the messages in the order they were measured.
+    log = sim_log("bump30", "--road", "bump", "--speed-kph", "30")
+    late = tmp_path / "late.lcmlog"
+    delay_log(str(log), str(late), 0.020, 0.150, seed=2)
+    in_order = replay(log, "offline", tmp_path / "a.lcmlog")
+    delayed = replay(late, "offline", tmp_path / "b.lcmlog")
+    live = replay(late, "complementary", tmp_path / "c.lcmlog")
+    assert live["valid"] < 0.9 * in_order["valid"]  # what the order costs without the whole log
+    assert delayed["valid"] >= 0.98 * in_order["valid"]
+    assert delayed["rms_mm"] <= 1.2 * in_order["rms_mm"]

@@ -55,7 +55,9 @@ def replay(log: Path, mode: str, out: Path) -> dict:
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seeds", type=int, default=3, help="seeds of the bump 30 km/h drive (default 3)")
-    p.add_argument("--modes", default="complementary,kalman", help="estimator modes (default complementary,kalman)")
+    p.add_argument("--modes", default="complementary,offline,kalman,kalman-offline",
+                   help="estimator modes (default complementary,offline,kalman,kalman-offline; offline is the "
+                   "default mode's --offline)")
     p.add_argument("--mean-ms", type=float, default=20.0, help="mean latency per message (default 20 ms)")
     p.add_argument("--cap-ms", type=float, default=150.0, help="largest latency (default 150 ms)")
     a = p.parse_args(argv)
@@ -82,8 +84,9 @@ def main(argv=None):
         waits = np.concatenate([d["waits_ms"] for _, d in rows[m]])
         summary[m] = dict(kept_worst=min(kept), rms_ratio_worst=max(ratio), wait_median_ms=float(np.median(waits)),
                           wait_p99_ms=float(np.percentile(waits, 99)))
-        lines.append(f"| {m} | {100 * min(kept):.1f} % (worst seed) | {max(ratio):.2f} (worst seed) | "
-                     f"{np.median(waits):.1f} | {np.percentile(waits, 99):.1f} |")
+        # An offline replay has the whole log: how long a point waited says nothing of a live one.
+        wait = "- | -" if "offline" in m else f"{np.median(waits):.1f} | {np.percentile(waits, 99):.1f}"
+        lines.append(f"| {m} | {100 * min(kept):.1f} % (worst seed) | {max(ratio):.2f} (worst seed) | {wait} |")
     text = "\n".join(lines)
     print(text)
     return dict(summary=summary, markdown=text)
