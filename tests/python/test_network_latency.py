@@ -26,14 +26,21 @@ def test_the_delayed_log_keeps_each_channels_order_and_every_message(sim_log, tm
     assert [c for c, _ in original] != [e.channel for e in delayed]
 
 
-def test_kalman_loses_no_valid_point_to_network_latency(sim_log, tmp_path):
+def _replayed_in_order_and_delayed(sim_log, tmp_path, mode):
+    """Bump 30 km/h replayed in order and as the network delivers it: (in order, delayed, late log)."""
     log = sim_log("bump30", "--road", "bump", "--speed-kph", "30")
     late = tmp_path / "late.lcmlog"
     delay_log(str(log), str(late), 0.020, 0.150, seed=2)
-    in_order = replay(log, "kalman", tmp_path / "a.lcmlog")
-    delayed = replay(late, "kalman", tmp_path / "b.lcmlog")
+    in_order = replay(log, mode, tmp_path / "a.lcmlog")
+    delayed = replay(late, mode, tmp_path / "b.lcmlog")
+    # No valid point lost to the order, and the profile as good.
     assert delayed["valid"] >= 0.98 * in_order["valid"]
     assert delayed["rms_mm"] <= 1.2 * in_order["rms_mm"]
+    return in_order, delayed, late
+
+
+def test_kalman_loses_no_valid_point_to_network_latency(sim_log, tmp_path):
+    _, delayed, _ = _replayed_in_order_and_delayed(sim_log, tmp_path, "kalman")
     # A point waits for its instant's inertial and laser messages at most: the window is 0.3 s.
     assert delayed["waits_ms"].max() < 300.0
 
@@ -41,12 +48,6 @@ def test_kalman_loses_no_valid_point_to_network_latency(sim_log, tmp_path):
 def test_offline_loses_no_valid_point_to_network_latency(sim_log, tmp_path):
     # The default mode live marks a laser sample invalid when its inertial data come after it;
     # --offline has the whole log and takes the messages in the order they were measured.
-    log = sim_log("bump30", "--road", "bump", "--speed-kph", "30")
-    late = tmp_path / "late.lcmlog"
-    delay_log(str(log), str(late), 0.020, 0.150, seed=2)
-    in_order = replay(log, "offline", tmp_path / "a.lcmlog")
-    delayed = replay(late, "offline", tmp_path / "b.lcmlog")
+    in_order, _, late = _replayed_in_order_and_delayed(sim_log, tmp_path, "offline")
     live = replay(late, "complementary", tmp_path / "c.lcmlog")
     assert live["valid"] < 0.9 * in_order["valid"]  # what the order costs without the whole log
-    assert delayed["valid"] >= 0.98 * in_order["valid"]
-    assert delayed["rms_mm"] <= 1.2 * in_order["rms_mm"]
