@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -27,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from roadprofile.bench import as_typed
 from roadprofile.lcm_util import binary, lcm_env, repo_root
 
 ROADS = ("B", "C", "D")
@@ -148,12 +148,8 @@ def main(argv=None) -> dict:
     if a.out:
         out = Path(a.out)
         from roadprofile.outputs import write_output
-        # Where it goes, as the reader's command line would say it (from the repository, run_all's
-        # place): not this machine's absolute path.
-        shown = os.path.relpath(out)
-        shown = a.out if shown.startswith("..") else shown
         write_output(out, "## Roughness\n\n" + text + "\n\nReproduce: `python -m roadprofile.bench.roughness "
-                     f"--seeds {a.seeds} --out {shown}`\n")
+                     f"--seeds {a.seeds} --out {as_typed(a.out)}`\n")
         write_output(out.with_suffix(".json"), json.dumps(cells, indent=1) + "\n")
     return {"cells": cells, "table": text}
 
