@@ -6,7 +6,8 @@
 
 namespace roadprofile::plant {
 
-HalfCarDynamics::HalfCarDynamics(const VehicleParams& v, double substep_s, bool tyre_lift_off)
+HalfCarDynamics::HalfCarDynamics(const VehicleParams& v, double substep_s, bool tyre_lift_off,
+                                 bool grade_load_transfer)
     : h_(substep_s), lift_off_(tyre_lift_off), k_t_(v.tyre_stiffness_npm), c_t_(v.tyre_damping_nspm) {
   const HalfCarModel model(v);
   w_f_ = model.front_static_load_n();
@@ -14,7 +15,12 @@ HalfCarDynamics::HalfCarDynamics(const VehicleParams& v, double substep_s, bool 
 
   for (int mode = 0; mode < 4; ++mode) {
     const bool front = (mode & 1) == 0, rear = (mode & 2) == 0;
-    const Eigen::Matrix<double, 8, 8> A = model.A(front, rear);
+    Eigen::Matrix<double, 8, 8> A = model.A(front, rear);
+    if (grade_load_transfer) {
+      const double m = v.body_mass_kg * kGravityMps2 * v.cg_height_m / (v.wheelbase_m * v.pitch_inertia_kgm2);
+      A(5, 2) -= m;  // theta'' of the front wheel's height
+      A(5, 3) += m;
+    }
     const Eigen::Matrix<double, 8, 6> B = model.B(front, rear);
     a_[mode] = A;
     b_[mode] = B;

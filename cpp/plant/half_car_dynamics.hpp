@@ -3,6 +3,14 @@
 // u = [z_rf, dz_rf, z_rr, dz_rr, M_x, 1] linear over a sub-step, each of the four contact modes is
 // integrated exactly by the matrix exponential of the augmented system. The tyre is in contact
 // while W + k_t (z_r - z_w) > 0 and W + F_t > 0 (checked each sub-step).
+//
+// grade_load_transfer adds what the textbook half-car (and so the estimator's model) leaves out:
+// on a grade the weight has a component along the road at the CG, h_cg above it, which the tyres
+// hold at the road, so the car's load moves from the front tyres to the rear by
+// M g h_cg sin(grade) / wheelbase (a climb squats the car as accelerating does). The grade is the
+// line through the two wheels: the pitch moment -M g h_cg (z_wf - z_wr) / wheelbase (nose down
+// positive). What the body's own pitch against the road adds depends on the suspension's geometry
+// (its pitch centre), which this model does not have. docs/kalman.md, open work 5.
 #pragma once
 
 #include <Eigen/Dense>
@@ -23,7 +31,8 @@ struct ContactMode {
 
 class HalfCarDynamics {
  public:
-  HalfCarDynamics(const VehicleParams& vehicle, double substep_s, bool tyre_lift_off);
+  HalfCarDynamics(const VehicleParams& vehicle, double substep_s, bool tyre_lift_off,
+                  bool grade_load_transfer = false);
 
   // Continuous-time model of one contact mode: dx/dt = A x + B u.
   const Eigen::Matrix<double, 8, 8>& A(ContactMode m) const { return a_[m.index()]; }

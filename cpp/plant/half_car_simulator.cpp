@@ -2,8 +2,9 @@
 
 namespace roadprofile::plant {
 
-HalfCarSimulator::HalfCarSimulator(const VehicleParams& vehicle, double substep_s, bool lift_off)
-    : dyn_(vehicle, substep_s, lift_off) {}
+HalfCarSimulator::HalfCarSimulator(const VehicleParams& vehicle, double substep_s, bool lift_off,
+                                   bool grade_load_transfer)
+    : dyn_(vehicle, substep_s, lift_off, grade_load_transfer) {}
 
 SimulatorOutput HalfCarSimulator::run(const double* in, int64_t n, int decimation) {
   SimulatorOutput out;

@@ -19,7 +19,8 @@ struct SimulatorOutput {
 
 class HalfCarSimulator {
  public:
-  HalfCarSimulator(const VehicleParams& vehicle, double substep_s, bool tyre_lift_off);
+  HalfCarSimulator(const VehicleParams& vehicle, double substep_s, bool tyre_lift_off,
+                   bool grade_load_transfer = false);
 
   // inputs: row-major [n x 5] (z_rf, dz_rf, z_rr, dz_rr, M_x) at sub-steps k = 0..n-1 of this
   // chunk; the first row must continue the previous chunk (it is the input at the current state).

@@ -65,10 +65,11 @@ py::array_t<bool> flags(const std::vector<uint8_t>& v) {
 PYBIND11_MODULE(_plant, m) {
   m.doc() = "Half-car plant dynamics for the simulator (exact discretisation, tyre lift-off)";
   py::class_<HalfCarSimulator>(m, "HalfCarSimulator")
-      .def(py::init([](const py::dict& vehicle, double substep_s, bool lift_off) {
-             return HalfCarSimulator(vehicle_from_dict(vehicle), substep_s, lift_off);
+      .def(py::init([](const py::dict& vehicle, double substep_s, bool lift_off, bool grade_load_transfer) {
+             return HalfCarSimulator(vehicle_from_dict(vehicle), substep_s, lift_off, grade_load_transfer);
            }),
-           py::arg("vehicle"), py::arg("substep_s"), py::arg("tyre_lift_off") = true)
+           py::arg("vehicle"), py::arg("substep_s"), py::arg("tyre_lift_off") = true,
+           py::arg("grade_load_transfer") = false)
       .def("run",
            [](HalfCarSimulator& s, py::array_t<double, py::array::c_style | py::array::forcecast> in,
               int decimation) {

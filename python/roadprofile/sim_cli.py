@@ -27,6 +27,10 @@ def add_parser(sub):
     p.add_argument("--speed", type=float, default=1.0, help="live mode: times faster than real time, as lcm-logplayer's --speed")
     add_moved(p, "--rate", "--speed")
     p.add_argument("--ideal", action="store_true", help="turn every sensor imperfection off")
+    p.add_argument("--grade-load-transfer", action="store_true",
+                   help="give the car a grade's load transfer, M g h_cg sin(grade) / wheelbase from the\n"
+                        "front tyres to the rear: a real car squats by it on a climb; the textbook\n"
+                        "half-car and the estimator's model leave it out (docs/kalman.md, open work 5)")
     p.add_argument("--start-utime", type=int, help="utime of the first sample (default: now live, fixed for logs)")
     add_quiet(p)
     add_scenario_arguments(p)
@@ -44,7 +48,7 @@ def build_plant(args, config=None):
             "range_min_m", "range_max_m")
     lasers = [LaserGeometry(**{k: l[k] for k in keys}) for l in cfg.lasers]
     plant = Plant(cfg.vehicle, lasers, cfg.sensors, cfg.simulation, scenario.road, scenario.speed,
-                  seed=args.seed, ideal=args.ideal)
+                  seed=args.seed, ideal=args.ideal, grade_load_transfer=args.grade_load_transfer)
     return cfg, scenario, plant
 
 

@@ -21,6 +21,7 @@ def plant_args(*argv):
     p = argparse.ArgumentParser()
     p.add_argument("--config")
     p.add_argument("--ideal", action="store_true")
+    p.add_argument("--grade-load-transfer", action="store_true")
     add_scenario_arguments(p)
     return p.parse_args(list(argv))
 

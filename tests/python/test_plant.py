@@ -88,6 +88,36 @@ def test_raw_laser_1_at_30_kph_shows_the_papers_parts_a_b_c():
     assert np.abs(after[-40:]).max() < np.abs(after[:80]).max()
 
 
+def test_a_grade_moves_the_load_to_the_rear_tyres_by_the_textbook_load_transfer():
+    # GIVEN: a 2 m hill over 100 m at walking pace (quasi-static), with and without a grade's load
+    # transfer (--grade-load-transfer; the textbook half-car has none).
+    args = ("--road", "hill", "--hill-at-m", "5", "--hill-height-m", "2", "--hill-length-m", "100",
+            "--speed-kph", "10", "--ideal")
+    cfg, _, plain = make_plant(*args)
+    _, _, loaded = make_plant(*args, "--grade-load-transfer")
+    a, b = run_all(plain, 25.0), run_all(loaded, 25.0)
+    v = cfg.vehicle
+    wb, lf = v["wheelbase_m"], v["cg_to_front_axle_m"]
+    # WHEN: the car is where the grade is steepest (a quarter of the hill: pi * 2 / 100 = 6.3 %)
+    i = np.argmin(np.abs(a["front_axle_distance_m"] - lf - (5 + 25)))  # the CG there
+    grade = np.pi * 2 / 100
+    # THEN: without it the body lies on the road's line (nose up by the grade: pitch is nose-down
+    # positive) ...
+    assert a["pitch_rad"][i] == pytest.approx(-np.arctan(grade), rel=0.01)
+    # ... and with it the car squats further: M g h sin(grade) / wheelbase off the front tyres onto
+    # the rear, through springs and tyres in series, pitches it against the road by G sin(grade),
+    # G = M g h (1 / k_f + 1 / k_r) / wheelbase^2.
+    def series(k):
+        return k * v["tyre_stiffness_npm"] / (k + v["tyre_stiffness_npm"])
+    compliance = (1 / series(v["front_suspension_stiffness_npm"]) + 1 / series(v["rear_suspension_stiffness_npm"])) / wb**2
+    expected = -v["body_mass_kg"] * 9.80665 * v["cg_height_m"] * compliance * np.sin(np.arctan(grade))
+    assert b["pitch_rad"][i] - a["pitch_rad"][i] == pytest.approx(expected, rel=0.01)
+    assert 2e-3 < -expected < 6e-3  # a few milliradians, as a real car squats on a 6 % grade
+    # A level road has none.
+    j = np.argmin(np.abs(a["front_axle_distance_m"] - 2.0))
+    assert b["pitch_rad"][j] == pytest.approx(a["pitch_rad"][j], abs=1e-9)
+
+
 def test_tyre_lifts_off_over_the_bump_and_lands_again_instead_of_pulling_the_road():
     import roadprofile._plant as pl
     cfg, sc, plant = make_plant("--road", "bump", "--speed-kph", "30", "--ideal", "--bump-at-m", "5")

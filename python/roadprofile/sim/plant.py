@@ -58,7 +58,8 @@ class Plant:
     """Generates the sensor and truth samples of a drive, chunk by chunk."""
 
     def __init__(self, vehicle: dict, lasers: list[LaserGeometry], sensors: dict, sim: SimParams,
-                 road: Road, speed: SpeedProfile, seed: int = 0, ideal: bool = False):
+                 road: Road, speed: SpeedProfile, seed: int = 0, ideal: bool = False,
+                 grade_load_transfer: bool = False):
         self.vehicle = vehicle
         self.lasers = lasers
         self.sim = sim.ideal() if ideal else sim
@@ -70,7 +71,10 @@ class Plant:
         period = 1.0 / self.rate_hz
         self.decimation = max(1, int(round(period / self.sim.substep_s)))
         self.substep_s = period / self.decimation
-        self.dyn = _plant.HalfCarSimulator(vehicle, self.substep_s, bool(self.sim.tyre_lift_off))
+        # grade_load_transfer: a grade's load transfer, which the textbook half-car leaves out
+        # (cpp/plant/half_car_dynamics.hpp).
+        self.dyn = _plant.HalfCarSimulator(vehicle, self.substep_s, bool(self.sim.tyre_lift_off),
+                                           grade_load_transfer)
         self.l_f = vehicle["cg_to_front_axle_m"]
         self.wb = vehicle["wheelbase_m"]
         self.l_r = self.wb - self.l_f
