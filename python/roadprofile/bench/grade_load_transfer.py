@@ -41,8 +41,9 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as tmp:
         for name in ROWS:
             args, bump, targets, plant, both, plant_values = accuracy.scenario_parts(name)
-            accuracy.SCENARIOS[name + SUFFIX] = (args + ["--grade-load-transfer"], bump, targets)
-            for row, row_args in ((name, args), (name + SUFFIX, args + ["--grade-load-transfer"])):
+            loaded = args + ["--grade-load-transfer"]
+            accuracy.SCENARIOS[name + SUFFIX] = (loaded, bump, targets)  # for format_table's targets
+            for row, row_args in ((name, args), (name + SUFFIX, loaded)):
                 results[row] = [accuracy.run_case(Path(tmp), row, row_args, seed, bump, None, plant, both, plant_values)
                                 for seed in range(1, a.seeds + 1)]
                 print(f"  {row}: done ({time.monotonic() - t0:.0f} s)", file=sys.stderr)
