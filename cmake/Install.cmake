@@ -52,6 +52,8 @@ foreach(unit roadprofile-estimator roadprofile-recorder)
     file(INSTALL \"${CMAKE_BINARY_DIR}/deploy/${unit}.service\" DESTINATION \"\${CMAKE_INSTALL_PREFIX}/lib/systemd/system\")
   ")
 endforeach()
+# The kernel's socket receive buffer cap that LCM's multicast needs (systemd-sysctl reads it at boot).
+install(FILES ${PROJECT_SOURCE_DIR}/deploy/sysctl/60-roadprofile-lcm.conf DESTINATION lib/sysctl.d)
 install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/docs/deployment.md ${PROJECT_SOURCE_DIR}/docs/calibration.md
         DESTINATION ${CMAKE_INSTALL_DOCDIR})
 

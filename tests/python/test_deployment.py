@@ -92,7 +92,8 @@ def test_the_debian_package_holds_the_programs_configs_types_and_units(tmp_path)
                 "usr/include/roadprofile/road_profile_t.hpp",
                 "usr/share/java/roadprofile_lcmtypes.jar", "usr/lib/systemd/system/roadprofile-estimator.service",
                 "usr/lib/systemd/system/roadprofile-recorder.service", "usr/lib/roadprofile/site/roadprofile/cli.py",
-                "usr/lib/roadprofile/site/lcm/__init__.py", "usr/share/doc/roadprofile/LCM-COPYING"]:
+                "usr/lib/roadprofile/site/lcm/__init__.py", "usr/share/doc/roadprofile/LCM-COPYING",
+                "usr/lib/sysctl.d/60-roadprofile-lcm.conf"]:
         assert rel in files, rel
     assert not [f for f in files if "__pycache__" in f or f.startswith("usr/local")]
     info = run(["dpkg-deb", "-I", debs[0]]).stdout
@@ -106,6 +107,11 @@ def test_the_debian_package_holds_the_programs_configs_types_and_units(tmp_path)
     r = run([root / "usr/bin/roadprofile-estimator", "--version"], env=BARE_ENV)
     assert r.returncode == 0, r.stderr
     assert "ExecStart=/usr/bin/roadprofile-estimator " in (root / "usr/lib/systemd/system/roadprofile-estimator.service").read_text()
+    # The kernel gives LCM's sockets buffers for a burst of messages: 2 MB by default (LCM's guide),
+    # and lets a program ask for more than the live view's 2 MB.
+    sysctl = dict(re.findall(r"^(net\.core\.\w+)\s*=\s*(\d+)", (root / "usr/lib/sysctl.d/60-roadprofile-lcm.conf").read_text(), re.M))
+    assert int(sysctl["net.core.rmem_default"]) >= 2 * 1024 * 1024, sysctl
+    assert int(sysctl["net.core.rmem_max"]) > 2 * 1024 * 1024, sysctl
 
 
 @pytest.mark.skipif(not shutil.which("cpack") or not shutil.which("dpkg"), reason="needs cpack and dpkg")
@@ -137,6 +143,7 @@ def test_the_debian_package_installs_and_removes_cleanly_with_dpkg(tmp_path):
     r = run([root / "usr/bin/roadprofile-estimator", "--version"], env=BARE_ENV)
     assert r.returncode == 0 and roadprofile.__version__ in r.stdout, r.stdout + r.stderr
     assert "daemon-reload" in (tmp_path / "systemctl.log").read_text()
+    assert "restart systemd-sysctl.service" in (tmp_path / "systemctl.log").read_text()
     r = subprocess.run([*dpkg, "-r", "roadprofile"], capture_output=True, text=True, env=env)
     assert r.returncode == 0, r.stdout + r.stderr
     calls = (tmp_path / "systemctl.log").read_text()
