@@ -272,8 +272,16 @@ def format_table(table: dict, seeds: int) -> str:
     return "\n".join(lines)
 
 
-def main(argv=None):
+def select_modes(parser: argparse.ArgumentParser, text: str) -> None:
+    """Runs only the modes of a --modes list (comma-separated), in MODE_FLAGS' order."""
     global MODES
+    unknown = set(text.split(",")) - set(MODE_FLAGS)
+    if unknown:
+        parser.error(f"--modes: unknown mode(s) {', '.join(sorted(unknown))} (use {', '.join(MODE_FLAGS)})")
+    MODES = tuple(m for m in MODE_FLAGS if m in text.split(","))
+
+
+def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seeds", type=int, default=10, help="seeds per scenario (default 10)")
     p.add_argument("--first-seed", type=int, default=1)
@@ -284,10 +292,7 @@ def main(argv=None):
     a = p.parse_args(argv)
     names = [n for n in SCENARIOS if not a.scenario or any(s in n for s in a.scenario)]
     if a.modes:
-        unknown = set(a.modes.split(",")) - set(MODE_FLAGS)
-        if unknown:
-            p.error(f"--modes: unknown mode(s) {', '.join(sorted(unknown))} (use {', '.join(MODE_FLAGS)})")
-        MODES = tuple(m for m in MODE_FLAGS if m in a.modes.split(","))
+        select_modes(p, a.modes)
     results = {}
     t0 = time.monotonic()
     with tempfile.TemporaryDirectory() as tmp:

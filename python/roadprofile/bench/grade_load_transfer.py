@@ -31,11 +31,7 @@ def main(argv=None):
     p.add_argument("--modes", default="complementary,kalman", help="estimator modes (default complementary,kalman)")
     p.add_argument("--out", help="write the table here (markdown)")
     a = p.parse_args(argv)
-    modes = a.modes.split(",")
-    unknown = set(modes) - set(accuracy.MODE_FLAGS)
-    if unknown:
-        p.error(f"--modes: unknown mode(s) {', '.join(sorted(unknown))} (use {', '.join(accuracy.MODE_FLAGS)})")
-    accuracy.MODES = tuple(m for m in accuracy.MODE_FLAGS if m in modes)
+    accuracy.select_modes(p, a.modes)
     results = {}
     t0 = time.monotonic()
     with tempfile.TemporaryDirectory() as tmp:
