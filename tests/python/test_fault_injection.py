@@ -74,6 +74,29 @@ def analyse(rec):
     return u, err, valid, foot, status
 
 
+def delivery(status, events):
+    """What the bus delivered to the estimator, per sensor channel, from its last status: a
+    recovery check that fails because the bus lost messages (a receive buffer too small for the
+    burst, net.core.rmem_max) says so instead of blaming the estimator."""
+    published = {}
+    for _, ch, _ in events:
+        published[ch] = published.get(ch, 0) + 1
+    if not status:
+        return "no ESTIMATOR_STATUS recorded"
+    seen = {c.channel: c for c in status[-1].channels}
+    parts = []
+    for ch in SENSORS[:-1]:
+        c = seen.get(ch)
+        got = c.message_count if c else 0
+        gaps = c.gap_count if c else 0
+        parts.append(f"{ch} {got}/{published.get(ch, 0)} received, {gaps} gap(s)")
+    try:
+        rmem = open("/proc/sys/net/core/rmem_max").read().strip()
+    except OSError:
+        rmem = "?"
+    return "; ".join(parts) + f" (net.core.rmem_max {rmem})"
+
+
 def hp_error(foot, err, valid):
     from roadprofile.scoring import highpass_distance
     order = np.argsort(foot[valid])
@@ -124,8 +147,9 @@ def test_garbage_and_wrong_types_at_10x_rate_are_rejected_and_change_nothing(bin
     laser1 = [c for c in status[-1].channels if c.channel == "LASER_1"][0]
     assert laser1.rejected_count > 8000
     ok = u > t0 + 3_000_000
-    assert valid[ok].mean() > 0.95
-    assert np.abs(hp_error(foot, err, valid)[ok & valid]).max() * 1e3 < NORMAL_ERROR_MM
+    assert valid[ok].mean() > 0.95, delivery(status, events)
+    worst = np.abs(hp_error(foot, err, valid)[ok & valid]).max() * 1e3
+    assert worst < NORMAL_ERROR_MM, f"{worst:.2f} mm; the bus: {delivery(status, events)}"
 
 
 @pytest.mark.parametrize("jump_s", [-1.0, 3600.0])
@@ -173,4 +197,5 @@ def test_profile_error_is_normal_within_the_stated_time_after_a_filter_restart(b
     events = shift(drive, *gap, lambda ts, ch, d: None if ch == "IMU" else (ts, ch, d))
     u, err, valid, foot, status = analyse(run_live(bin_dir, tmp_path, bus_url, events))
     after = (u > gap[1] + RESTART_RECOVERY_S * 1e6) & valid
-    assert np.abs(hp_error(foot, err, valid)[after]).max() * 1e3 < NORMAL_ERROR_MM
+    worst = np.abs(hp_error(foot, err, valid)[after]).max() * 1e3
+    assert worst < NORMAL_ERROR_MM, f"{worst:.2f} mm after the restart; the bus: {delivery(status, events)}"
