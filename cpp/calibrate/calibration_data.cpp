@@ -87,14 +87,20 @@ struct Laser1Run {
     one.estimator.mode = EstimatorMode::kComplementary;
     return one;
   }
-  // Laser 1's sample into the estimator: its valid profile point, if it made one.
-  bool add_laser1(const Message& ev, double* x_m, double* h_m) {
+  // Laser 1's sample into the estimator; its point comes from take_points.
+  void add_laser1(const Message& ev) {
     LaserSample s;
+    if (decode_laser(ev.data(), ev.size(), 0, &s)) est.add_laser(s);
+  }
+  // Laser 1's valid profile points made since the last call (after any message, and after
+  // est.finish()): where each was and its height.
+  void take_points(std::vector<double>* x_m, std::vector<double>* h_m) {
     ProfilePoint p;
-    if (!decode_laser(ev.data(), ev.size(), 0, &s) || est.add_laser(s, &p) != InputResult::kAccepted || !p.valid) return false;
-    *x_m = p.distance_m;
-    *h_m = p.height_m;
-    return true;
+    while (est.next_point(&p)) {
+      if (!p.valid) continue;
+      x_m->push_back(p.distance_m);
+      h_m->push_back(p.height_m);
+    }
   }
 };
 
@@ -141,13 +147,13 @@ PassData extract_pass_kalman(const SystemConfig& config, const std::string& path
     if (feed_inertial(two, *ev, &est)) {
     } else if (ch == ch1) {
       LaserSample s;
-      if (decode_laser(ev->data(), ev->size(), 0, &s)) est.add_laser(s, &p);
+      if (decode_laser(ev->data(), ev->size(), 0, &s)) est.add_laser(s);
     } else if (ch == ch2) {
       LaserSample s;
       if (decode_laser(ev->data(), ev->size(), 1, &s)) {
         if (s.valid && s.distance_m >= l2.range_min_m && s.distance_m <= l2.range_max_m) {
           ranges2.emplace_back(s.utime, s.distance_m);
-          est.add_laser(s, &p);
+          est.add_laser(s);
         } else {
           ++out.laser2_invalid;
         }
@@ -235,12 +241,14 @@ VehicleData extract_vehicle_pass(const SystemConfig& config, const std::string& 
         if (corners.empty() || s.utime > corners.back().utime) corners.push_back(s);
       }
     } else if (feed_inertial(one, *ev, &est)) {
-    } else if (double x, h; ch == ch1 && run.add_laser1(*ev, &x, &h)) {
-      out.road_x_m.push_back(x);
-      out.road_h_m.push_back(h);
+    } else if (ch == ch1) {
+      run.add_laser1(*ev);
     }
+    run.take_points(&out.road_x_m, &out.road_h_m);
     resolve(false);
   }
+  est.finish();
+  run.take_points(&out.road_x_m, &out.road_h_m);
   resolve(true);
   if (good_end < size) out.damaged_at_byte = good_end;
   return out;
@@ -292,11 +300,7 @@ PassData extract_pass(const SystemConfig& config, const std::string& path, int l
     const std::string& ch = ev->channel;
     if (feed_inertial(config, *ev, &est)) {
     } else if (ch == ch1) {
-      double x, h;
-      if (run.add_laser1(*ev, &x, &h)) {
-        out.laser1_x_m.push_back(x);
-        out.laser1_h_m.push_back(h);
-      }
+      run.add_laser1(*ev);
     } else if (ch == ch2) {
       LaserSample s;
       if (decode_laser(ev->data(), ev->size(), 1, &s)) {
@@ -306,8 +310,11 @@ PassData extract_pass(const SystemConfig& config, const std::string& path, int l
           ++out.laser2_invalid;
       }
     }
+    run.take_points(&out.laser1_x_m, &out.laser1_h_m);
     resolve(false);
   }
+  est.finish();
+  run.take_points(&out.laser1_x_m, &out.laser1_h_m);
   resolve(true);
   if (good_end < size) out.damaged_at_byte = good_end;
   out.mean_speed_mps = out.laser2.empty() ? 0.0 : speed_sum / static_cast<double>(out.laser2.size());

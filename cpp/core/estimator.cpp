@@ -18,6 +18,12 @@ constexpr double kSettleAfterGapS = 2.0;
 // window, at least 1 s (a late sample is weighed against the state at its own instant).
 double history_s(const EstimatorParams& e) { return std::max(1.0, 2.0 * e.reorder_window_s); }
 
+// Room for what may wait: twice the reorder window of `channels` channels at the sensors' rate.
+size_t waiting_capacity(const SystemConfig& c, size_t channels) {
+  return static_cast<size_t>(std::ceil(2.0 * c.estimator.reorder_window_s * c.sensors.rate_hz) + 8) *
+         std::max<size_t>(1, channels);
+}
+
 bool finite(const BodyMotion& m) {
   return std::isfinite(m.heave_m) && std::isfinite(m.pitch_rad) && std::isfinite(m.low_freq_pitch_rad) &&
          std::isfinite(m.speed_pitch_rad) && std::isfinite(m.grade_speed_pitch_rad);
@@ -35,7 +41,12 @@ Estimator::Estimator(const SystemConfig& c)
       history_(static_cast<size_t>(std::ceil(history_s(c.estimator) * c.sensors.rate_hz)) + 8),
       map_(c.estimator.preview_spacing_m, max_footprint_ahead_m(c) + kPreviewBehindAxleM + 5.0,
            static_cast<int>(c.lasers.size())),
-      corners_(2 * period_us_),
+      window_us_(static_cast<int64_t>(c.estimator.reorder_window_s * 1e6)),
+      imu_wait_(waiting_capacity(c, 1)),
+      laser_wait_(waiting_capacity(c, c.lasers.size())),
+      speed_wait_(static_cast<size_t>(std::ceil(2.0 * c.estimator.reorder_window_s * c.sensors.speed_rate_hz)) + 4),
+      ready_(waiting_capacity(c, c.lasers.size())),
+      corners_(2 * period_us_, waiting_capacity(c, 1)),
       before_provisional_(c.estimator, c.vehicle, 1.0 / c.sensors.rate_hz),
       last_laser_utime_(c.lasers.size(), INT64_MIN),
       laser_backwards_(c.lasers.size(), 0) {
@@ -61,13 +72,15 @@ bool Estimator::monotonic(int64_t utime, int64_t* last, int* backwards_run) {
 }
 
 void Estimator::restart(int64_t utime) {
+  // What waits belongs to the old clock: it goes on with what there is, before everything starts
+  // over.
+  release(true);
   speed_ = SpeedMixture(!paper_, speed_noise(config_.estimator), config_.estimator.min_speed_mps,
                         history_s(config_.estimator));
   paper_motion_ = PaperBodyMotion(config_.estimator);
   complementary_ = ComplementaryBodyMotion(config_.estimator, config_.vehicle, 1.0 / config_.sensors.rate_hz);
   history_.clear();
   map_.clear();
-  have_pending_imu_ = false;
   corners_.clear();
   provisional_.active = false;
   last_imu_utime_ = last_corner_utime_ = last_speed_utime_ = INT64_MIN;
@@ -98,14 +111,9 @@ InputResult Estimator::add_imu(const ImuSample& in_imu_axes) {
     return InputResult::kInvalid;
   if (!monotonic(s.utime, &last_imu_utime_, &imu_backwards_)) return InputResult::kRejected;
   newest_utime_ = std::max(newest_utime_, s.utime);
-  if (have_pending_imu_) flush_pending_imu();
-  CornerAccelSample c;
-  if (corners_.at(s.utime, &c)) {
-    process_inertial(s, &c);
-  } else {
-    pending_imu_ = s;  // its corner sample has not come yet
-    have_pending_imu_ = true;
-  }
+  if (imu_wait_.full()) release(true);  // cannot happen within the window; never drop one
+  imu_wait_.push_back(s);
+  release(false);
   return InputResult::kAccepted;
 }
 
@@ -117,18 +125,61 @@ InputResult Estimator::add_corner_accel(const CornerAccelSample& s) {
   newest_utime_ = std::max(newest_utime_, s.utime);
   corners_.push(s);
   CornerAccelSample c;
-  if (have_pending_imu_ && corners_.at(pending_imu_.utime, &c)) {
-    have_pending_imu_ = false;
-    process_inertial(pending_imu_, &c);
-  } else if (provisional_.active && corners_.at(provisional_.state.utime, &c)) {
-    retake_with_corners(c);
-  }
+  if (provisional_.active && corners_.at(provisional_.state.utime, &c)) retake_with_corners(c);
+  release(false);
   return InputResult::kAccepted;
 }
 
-void Estimator::flush_pending_imu() {
-  have_pending_imu_ = false;
-  process_inertial(pending_imu_, nullptr);
+bool Estimator::body_state_may_come(int64_t t) const {
+  if (!history_.empty() && history_.newest().utime >= t) return false;  // it is here
+  return !imu_wait_.empty() || (live(last_imu_utime_) && last_imu_utime_ < t);
+}
+
+void Estimator::release(bool all) {
+  // IMU samples in their order, each with the corner sample of its instant; without it once the
+  // corners have gone past that instant (it was lost), are silent, or it has waited the window.
+  while (!imu_wait_.empty()) {
+    const ImuSample s = imu_wait_.front();
+    CornerAccelSample c;
+    const bool have = corners_.at(s.utime, &c);
+    if (!have && !all && live(last_corner_utime_) && last_corner_utime_ < s.utime && !waited_out(s.utime)) break;
+    imu_wait_.pop_front();
+    process_inertial(s, have ? &c : nullptr);
+  }
+  while (!speed_wait_.empty()) {
+    const WaitingSpeed w = speed_wait_.front();
+    const int64_t t = std::max(w.s.utime, w.after_utime);
+    if (!all && body_state_may_come(t) && !waited_out(w.s.utime)) break;
+    speed_wait_.pop_front();
+    take_speed(w.s);
+  }
+  const int64_t offset_us = static_cast<int64_t>(std::llround(config_.sensors.laser_time_offset_s * 1e6));
+  while (!laser_wait_.empty()) {
+    const LaserSample s = laser_wait_.front();
+    const int64_t t = s.utime + offset_us;
+    if (!all && body_state_may_come(t) && !waited_out(t)) break;
+    laser_wait_.pop_front();
+    if (ready_.full()) ready_.pop_front();  // a caller that never takes its points
+    make_point(s, &ready_.push_back());
+  }
+}
+
+bool Estimator::next_point(ProfilePoint* out) {
+  if (kalman_) return kalman_->next_point(out);
+  if (ready_.empty()) return false;
+  *out = ready_.front();
+  ready_.pop_front();
+  return true;
+}
+
+void Estimator::flush() {
+  if (kalman_) kalman_->flush();
+  else release(true);
+}
+
+void Estimator::finish() {
+  if (kalman_) kalman_->finish();
+  else release(true);
 }
 
 double corner_cg_accel_z_mps2(const VehicleParams& v, const CornerAccelSample& corner) {
@@ -267,42 +318,58 @@ InputResult Estimator::add_speed(const SpeedSample& s) {
   if (newest_utime_ != INT64_MIN &&
       s.utime < newest_utime_ - static_cast<int64_t>(config_.estimator.reorder_window_s * 1e6))
     return InputResult::kLate;
-  if (have_pending_imu_) flush_pending_imu();
-  if (!speed_.add_gps(s.utime, s.speed_mps)) return InputResult::kLate;
-  if (!paper_) grade_model_.add_gps(s.utime, s.speed_mps);
-  if (recorder_) recorder_->add_gps(s.utime, speed_.measured_mps());
-  last_gps_utime_ = s.utime;
+  if (speed_wait_.full()) release(true);
+  speed_wait_.push_back({s, last_imu_utime_});
+  release(false);
   return InputResult::kAccepted;
 }
 
-InputResult Estimator::add_laser(const LaserSample& s, ProfilePoint* out) {
-  *out = ProfilePoint{};
-  out->utime = s.utime;
-  out->laser_index = s.laser_index;
+void Estimator::take_speed(const SpeedSample& s) {
+  if (!speed_.add_gps(s.utime, s.speed_mps)) return;  // older than the speed filters' history
+  if (!paper_) grade_model_.add_gps(s.utime, s.speed_mps);
+  if (recorder_) recorder_->add_gps(s.utime, speed_.measured_mps());
+  last_gps_utime_ = s.utime;
+}
+
+InputResult Estimator::add_laser(const LaserSample& s) {
   if (kalman_) return kalman_->add_laser(s);
   if (s.laser_index < 0 || s.laser_index >= static_cast<int>(mounts_.size())) return InputResult::kInvalid;
   const size_t li = static_cast<size_t>(s.laser_index);
-  const LaserParams& lp = config_.lasers[li];
   if (!sane_utime(s.utime)) return InputResult::kInvalid;
   if (!monotonic(s.utime, &last_laser_utime_[li], &laser_backwards_[li])) return InputResult::kRejected;
   newest_utime_ = std::max(newest_utime_, s.utime);
-  if (!s.valid || !std::isfinite(s.distance_m) || s.distance_m < lp.range_min_m || s.distance_m > lp.range_max_m) {
+  const LaserParams& lp = config_.lasers[li];
+  InputResult result = InputResult::kAccepted;
+  if (!s.valid || !std::isfinite(s.distance_m) || s.distance_m < lp.range_min_m || s.distance_m > lp.range_max_m)
+    result = InputResult::kInvalid;
+  else if (s.utime < newest_utime_ - window_us_)
+    result = InputResult::kLate;
+  // Each sample waits its turn, an invalid or late one too: its point (invalid) and the break it
+  // makes in the laser's line on the map keep their place in the laser's order.
+  if (laser_wait_.full()) release(true);
+  LaserSample& w = laser_wait_.push_back();
+  w = s;
+  if (result != InputResult::kAccepted) w.valid = false;
+  release(false);
+  return result;
+}
+
+void Estimator::make_point(const LaserSample& s, ProfilePoint* out) {
+  *out = ProfilePoint{};
+  out->utime = s.utime;
+  out->laser_index = s.laser_index;
+  const LaserMount& m = mounts_[static_cast<size_t>(s.laser_index)];
+  if (!s.valid) {
     map_.break_line(s.laser_index);
-    return InputResult::kInvalid;
+    return;
   }
-  if (s.utime < newest_utime_ - static_cast<int64_t>(config_.estimator.reorder_window_s * 1e6)) {
-    map_.break_line(s.laser_index);
-    return InputResult::kLate;
-  }
-  if (have_pending_imu_ && pending_imu_.utime <= s.utime) flush_pending_imu();
-  const LaserMount& m = mounts_[li];
   out->raw_height_m = raw_height_m(m, s.distance_m);
   // The laser's clock relative to the IMU's (a calibration result).
   const int64_t t = s.utime + static_cast<int64_t>(std::llround(config_.sensors.laser_time_offset_s * 1e6));
   BodyState b;
   if (!history_.interpolate(t, 2 * period_us_, &b)) {
     map_.break_line(s.laser_index);
-    return InputResult::kAccepted;  // accepted, but no body state for it: the point is invalid
+    return;  // no body state for it: the point is invalid
   }
   const RoadPoint p = paper_ ? road_point_paper(m, s.distance_m, b.heave_m, b.pitch_rad)
                              : road_point_exact(m, config_.vehicle.cg_height_m, config_.vehicle.cg_to_front_axle_m,
@@ -320,7 +387,6 @@ InputResult Estimator::add_laser(const LaserSample& s, ProfilePoint* out) {
   } else {
     map_.break_line(s.laser_index);
   }
-  return InputResult::kAccepted;
 }
 
 const Preview& Estimator::preview() {

@@ -3,6 +3,13 @@
 // order); get a ProfilePoint per laser sample and a preview on demand. No I/O, no LCM: the process,
 // the calibration tool and the Python module all run this same code.
 //
+// Modes paper and complementary fuse on a delayed horizon too (mode kalman's is its own): an IMU
+// sample waits for the corner sample of its instant, a laser or GPS sample for the body state of
+// its instant, each while what it waits for may still come (its channel delivered within the
+// reorder window and not yet past that instant) and for at most the reorder window. So a laser
+// sample that comes before the inertial data of its instant is not lost, and every mode's points
+// come from next_point.
+//
 // Per laser sample (utime t, distance d):
 //   body state at t  <- interpolated from the inertial-rate history (heave, pitch, distance)
 //   road point       <- road_point_exact (default) or road_point_paper (mode paper)
@@ -18,6 +25,7 @@
 #include "core/body_history.hpp"
 #include "core/body_motion.hpp"
 #include "core/corner_resampler.hpp"
+#include "core/fusion/ring_buffer.hpp"
 #include "core/grade_model.hpp"
 #include "core/kalman_estimator.hpp"
 #include "core/params.hpp"
@@ -71,17 +79,18 @@ class Estimator {
   InputResult add_imu(const ImuSample& s);
   InputResult add_corner_accel(const CornerAccelSample& s);
   InputResult add_speed(const SpeedSample& s);
-  // Modes paper and complementary: always fills *out (valid = false when the point cannot be
-  // estimated). Mode kalman: the point comes later, from next_point (deferred_output()).
-  InputResult add_laser(const LaserSample& s, ProfilePoint* out);
-  // Mode kalman: the road points that are ready, oldest first (every laser sample gives one).
-  bool next_point(ProfilePoint* out) { return kalman_ && kalman_->next_point(out); }
-  bool deferred_output() const { return kalman_ != nullptr; }
-  // Mode kalman: the input has stopped or gone quiet; points that wait for other channels'
-  // messages are made with what there is (then come from next_point).
-  void flush() { if (kalman_) kalman_->flush(); }
+  // Its point comes from next_point, at once or when the inertial data of its instant are in
+  // (valid = false when the point cannot be estimated). Every sample of a configured laser with a
+  // sane clock gets one, a late or invalid one too; a rejected one (its clock going back, a
+  // duplicate) none.
+  InputResult add_laser(const LaserSample& s);
+  // The road points that are ready, oldest first, each laser's in its own order.
+  bool next_point(ProfilePoint* out);
+  // The input has stopped or gone quiet: what waits for other channels' messages is processed
+  // with what there is (its points then come from next_point).
+  void flush();
   // The input has ended: flush(), and mode kalman offline smooths what is left.
-  void finish() { if (kalman_) kalman_->finish(); }
+  void finish();
   // Mode kalman offline: the road points from the filter's RTS smoother, each smoothed with at
   // least lag_s of later data (KalmanEstimator::smooth_offline). Before the first input.
   void smooth_offline(double lag_s) { if (kalman_) kalman_->smooth_offline(lag_s); }
@@ -122,7 +131,18 @@ class Estimator {
   // The fused vertical specific force at the CG from the IMU's and the corners' (eq. in the ctor).
   double fused_accel_z_mps2(double imu_accel_z_mps2, const CornerAccelSample& corner) const;
   void retake_with_corners(const CornerAccelSample& corner);
-  void flush_pending_imu();
+  // Processes, in order, what waits and can go (all of it when `all`).
+  void release(bool all);
+  // The body of add_laser once the sample's inertial data are in: its point into *out.
+  void make_point(const LaserSample& s, ProfilePoint* out);
+  void take_speed(const SpeedSample& s);
+  // Whether a channel last delivered within the reorder window of the newest input, and whether
+  // an input has waited that long.
+  bool live(int64_t last_utime) const { return last_utime != INT64_MIN && newest_utime_ - last_utime < window_us_; }
+  bool waited_out(int64_t utime) const { return newest_utime_ - utime >= window_us_; }
+  // Whether the body state of instant t may still come: an IMU sample waits, or the IMU delivers
+  // and has not reached t.
+  bool body_state_may_come(int64_t t) const;
   void restart(int64_t utime);
   bool monotonic(int64_t utime, int64_t* last, int* backwards_run);
 
@@ -142,12 +162,21 @@ class Estimator {
   PreviewMap map_;
   Preview preview_;
 
-  bool have_pending_imu_ = false;
-  ImuSample pending_imu_;
+  int64_t window_us_;  // estimator.reorder_window_s
+  // What waits (the delayed horizon): IMU samples for their corners, laser and GPS samples for
+  // the body state of their instant; and the points made, until next_point hands them on.
+  RingBuffer<ImuSample> imu_wait_;
+  RingBuffer<LaserSample> laser_wait_;
+  // A GPS sample also goes after the IMU samples that came before it (their instant is
+  // `after_utime`): the speed filters take it at the same place of the inertial stream whenever
+  // the corner samples come.
+  struct WaitingSpeed { SpeedSample s; int64_t after_utime; };
+  RingBuffer<WaitingSpeed> speed_wait_;
+  RingBuffer<ProfilePoint> ready_;
   CornerResampler corners_;
-  // The newest inertial step, when it had to go without corners (a laser or GPS sample, or the
-  // next IMU sample, needed it before the corner sample of its instant came): what it takes to
-  // step again with them once that sample comes (retake_with_corners).
+  // The newest inertial step, when it had to go without corners (their sample for its instant
+  // was lost, or did not come within the reorder window): what it takes to step again with them
+  // if that sample comes before the next step (retake_with_corners).
   struct ProvisionalStep {
     bool active = false;
     InertialInput in;

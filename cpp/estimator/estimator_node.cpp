@@ -95,18 +95,11 @@ void EstimatorNode::on_message(const std::string& channel, const void* data, int
       LaserSample s;
       if (!decode_laser(data, size, r.laser_index, &s)) { ++c.rejected_count; ++c.counted_since_accepted; return; }
       ++lasers_decoded_;
-      const InputResult res = est_.add_laser(s, &point_);
-      count(r, res, s.utime);
-      if (!est_.deferred_output() && (res == InputResult::kAccepted || res == InputResult::kInvalid)) {
-        encode_profile(point_, est_.config().lasers[static_cast<size_t>(r.laser_index)].sensor_id, &buf_);
-        publish_(est_.config().estimator.profile_channel, buf_);
-        ++profiles_published_;
-        published(point_);
-      }
+      count(r, est_.add_laser(s), s.utime);
       break;
     }
   }
-  // Mode kalman: the road points the message made ready (any channel's message may).
+  // The road points the message made ready (any channel's message may).
   publish_ready_points();
   message_since_clock_ = true;
   flushed_ = false;

@@ -70,21 +70,17 @@ void bind_estimator(py::module_& m) {
              return result_name(e.add_speed({utime, speed, valid}));
            }, py::arg("utime"), py::arg("speed_mps"), py::arg("valid") = true)
       .def("add_laser", [](Estimator& e, int64_t utime, int laser_index, double distance, bool valid) {
-             ProfilePoint p;
-             const InputResult r = e.add_laser({utime, laser_index, distance, valid}, &p);
-             py::dict d = point_dict(p);
-             d["result"] = result_name(r);
-             return d;
-           }, py::arg("utime"), py::arg("laser_index"), py::arg("distance_m"), py::arg("valid") = true)
+             return result_name(e.add_laser({utime, laser_index, distance, valid}));
+           }, py::arg("utime"), py::arg("laser_index"), py::arg("distance_m"), py::arg("valid") = true,
+           "Its road point comes from points(), at once or when the inertial data of its instant are in")
       .def("points", [](Estimator& e) {
-             // Mode kalman: the road points that are ready (add_laser's come later, from here).
+             // The road points that are ready, oldest first.
              py::list out;
              ProfilePoint p;
              while (e.next_point(&p)) out.append(point_dict(p));
              return out;
            })
-      .def_property_readonly("deferred_output", &Estimator::deferred_output,
-                             "True in mode kalman: road points come from points(), not add_laser")
+      .def("finish", &Estimator::finish, "The input has ended: what waits is processed (then in points())")
       .def("kalman_state", [](const Estimator& e) -> py::object {
              // Mode kalman, for diagnostics: the newest step's state, its 1-sigma, the last
              // inertial update's innovations with their predicted 1-sigma, and the tyres' contact.

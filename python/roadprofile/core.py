@@ -56,13 +56,14 @@ def run_log(path: str, config_path: str | None = None, mode: str = "", diagnosti
         elif ch == speed_ch and hasattr(m, "speed_mps"):
             est.add_speed(m.utime, m.speed_mps, m.valid)
         elif ch in laser_ch and hasattr(m, "distance_m") and hasattr(m, "sensor_id"):
-            i = laser_ch[ch]
-            p = est.add_laser(m.utime, i, m.distance_m, m.valid)
-            if p["result"] in ("accepted", "invalid") and not est.deferred_output:
-                take(p, i)
-        # Mode kalman gives its points when they are ready, after any message.
+            est.add_laser(m.utime, laser_ch[ch], m.distance_m, m.valid)
+        # The points come when they are ready (a laser sample may wait for the inertial data of
+        # its instant), after any message.
         for p in est.points():
             take(p, p["laser_index"])
+    est.finish()
+    for p in est.points():
+        take(p, p["laser_index"])
     return {sid: {f: np.array(v, dtype=np.int64 if f == "utime" else (bool if f == "valid" else float))
                   for f, v in r.items()} for sid, r in rows.items()}
 

@@ -50,10 +50,16 @@ struct FlatDrive {
     e.add_imu(imu());
     e.add_corner_accel(corner());
     if (with_gps && k % 40 == 0) e.add_speed(gps());
-    ProfilePoint p, q;
-    e.add_laser(laser(0), &p);
-    e.add_laser(laser(1), &q);
+    e.add_laser(laser(0));
+    e.add_laser(laser(1));
     ++k;
+    return newest_point(e, 0);
+  }
+  // The newest point of laser i that came from next_point (an invalid one when none came).
+  static ProfilePoint newest_point(Estimator& e, int i) {
+    ProfilePoint p, q;
+    while (e.next_point(&q))
+      if (q.laser_index == i) p = q;
     return p;
   }
 };
@@ -128,8 +134,9 @@ TEST(Estimator, NanOrInfInputsAreInvalidAndNeverReachTheOutput) {
   EXPECT_EQ(e.add_corner_accel(c), InputResult::kInvalid);
   LaserSample l = d.laser(0);
   l.distance_m = std::nan("");
-  ProfilePoint p;
-  EXPECT_EQ(e.add_laser(l, &p), InputResult::kInvalid);
+  EXPECT_EQ(e.add_laser(l), InputResult::kInvalid);
+  e.flush();
+  ProfilePoint p = FlatDrive::newest_point(e, 0);
   EXPECT_FALSE(p.valid);
   expect_finite(p);
   EXPECT_EQ(e.add_speed({d.utime(), std::nan(""), true}), InputResult::kInvalid);
@@ -145,13 +152,18 @@ TEST(Estimator, OutOfRangeAndFlaggedLaserSamplesAreInvalid) {
   LaserSample l = d.laser(0);
   l.utime += 1000;
   l.distance_m = 2.0;  // beyond range_max_m
-  ProfilePoint p;
-  EXPECT_EQ(e.add_laser(l, &p), InputResult::kInvalid);
+  EXPECT_EQ(e.add_laser(l), InputResult::kInvalid);
+  e.flush();
+  ProfilePoint p = FlatDrive::newest_point(e, 0);
+  EXPECT_EQ(p.utime, l.utime);
   EXPECT_FALSE(p.valid);
   l.utime += 1000;
   l.distance_m = 0.45;
   l.valid = false;
-  EXPECT_EQ(e.add_laser(l, &p), InputResult::kInvalid);
+  EXPECT_EQ(e.add_laser(l), InputResult::kInvalid);
+  e.flush();
+  p = FlatDrive::newest_point(e, 0);
+  EXPECT_EQ(p.utime, l.utime);
   EXPECT_FALSE(p.valid);
 }
 
@@ -167,7 +179,7 @@ TEST(Estimator, TimeGoingBackwardsAndDuplicatesAreRejected) {
   ProfilePoint p;
   LaserSample l = d.laser(0);
   l.utime -= kPeriod;
-  EXPECT_EQ(e.add_laser(l, &p), InputResult::kRejected);
+  EXPECT_EQ(e.add_laser(l), InputResult::kRejected);
   for (int i = 0; i < 10; ++i) p = d.step(e);
   EXPECT_TRUE(p.valid);
 }

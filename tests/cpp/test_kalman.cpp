@@ -57,13 +57,12 @@ std::vector<Point> run(Estimator* est, const std::vector<test::DriveSample>& d, 
       out.push_back({p, it->laser_road_m[li], it->laser_footprint_m[li], it->heave_m, it->pitch_rad});
     }
   };
-  ProfilePoint unused;
   for (const Event& e : ev) {
     const test::DriveSample& s = d[e.k];
     if (e.channel == 0) est->add_imu(s.imu);
     else if (e.channel == 1) est->add_corner_accel(s.corner);
     else if (e.channel == 2) est->add_speed(s.speed);
-    else est->add_laser(s.lasers[static_cast<size_t>(e.channel - 3)], &unused);
+    else est->add_laser(s.lasers[static_cast<size_t>(e.channel - 3)]);
     drain();
   }
   est->flush();  // the end of the input: what waits for other channels comes out
@@ -182,7 +181,7 @@ TEST(KalmanEstimator, StartingInMotionTheRoadBeforeTheMapKicksNothing) {
     est.add_imu(d[k].imu);
     est.add_corner_accel(d[k].corner);
     if (d[k].gps) est.add_speed(d[k].speed);
-    for (const LaserSample& l : d[k].lasers) est.add_laser(l, &p);
+    for (const LaserSample& l : d[k].lasers) est.add_laser(l);
     const HalfCarFilter& f = est.kalman()->filter();
     for (size_t i = 0; i < f.innovations().size(); ++i)
       if (f.innovation_sigmas()[i] > 0.0)
@@ -276,7 +275,7 @@ std::vector<double> map_when_axle_at(const SystemConfig& c, const std::vector<te
     est.add_imu(d[k].imu);
     est.add_corner_accel(d[k].corner);
     if (k >= gps_delay && d[k - gps_delay].gps) est.add_speed(d[k - gps_delay].speed);
-    for (const LaserSample& l : d[k].lasers) est.add_laser(l, &unused);
+    for (const LaserSample& l : d[k].lasers) est.add_laser(l);
     while (est.next_point(&unused)) {}
     const Preview& p = est.preview();
     if (p.front_axle_distance_m < x_m) continue;
@@ -389,7 +388,7 @@ TEST(Estimator, AnImuPitchedOnItsMountIsTurnedIntoTheBodysAxesByTheConfig) {
     }
     SystemConfig told = level;
     told.sensors.imu_pitch_deg = 2.0;
-    // In time order, each mode's points (the complementary mode's come with the laser sample).
+    // In time order, each mode's points.
     auto points = [](const SystemConfig& cfg, const std::vector<test::DriveSample>& drive) {
       Estimator est(cfg);
       std::vector<ProfilePoint> out;
@@ -399,7 +398,7 @@ TEST(Estimator, AnImuPitchedOnItsMountIsTurnedIntoTheBodysAxesByTheConfig) {
         est.add_corner_accel(k.corner);
         if (k.gps) est.add_speed(k.speed);
         for (const LaserSample& l : k.lasers)
-          if (est.add_laser(l, &p) == InputResult::kAccepted && !est.deferred_output()) out.push_back(p);
+          est.add_laser(l);
         while (est.next_point(&p)) out.push_back(p);
       }
       est.flush();

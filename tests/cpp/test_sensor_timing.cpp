@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -39,6 +40,17 @@ TEST(CornerResampler, GivesTheSampleOfTheSameInstantAndInterpolatesBetweenTwoTha
   EXPECT_FALSE(r.at(500, &out)) << "before the older sample";
   r.push(corner_at(30'000, 1.0));
   EXPECT_FALSE(r.at(20'000, &out)) << "a gap (a lost sample) is not bridged";
+}
+
+TEST(CornerResampler, KeepsEnoughSamplesForAnImuSampleThatComesLaterThanTheCorners) {
+  CornerResampler r(10'000, 8);
+  for (int k = 0; k < 12; ++k) r.push(corner_at(k * 5'000, k));
+  CornerAccelSample out;
+  ASSERT_TRUE(r.at(22'500, &out)) << "seven samples back";
+  EXPECT_DOUBLE_EQ(out.body_mps2[1], 4.5);
+  ASSERT_TRUE(r.at(20'000, &out));
+  EXPECT_EQ(out.body_mps2[1], 4.0);
+  EXPECT_FALSE(r.at(17'500, &out)) << "older than what is kept";
 }
 
 namespace {
@@ -90,21 +102,57 @@ struct HeavingDrive {
 // has no C. Returns the heave at each point; *flags: the fault flags at the end.
 std::vector<double> heave_after(const std::string& order, int64_t corner_phase_us, int32_t* flags) {
   HeavingDrive d;
-  std::vector<double> heave;
-  Estimator e(d.cfg);
-  ProfilePoint p;
   const int n = 2400;
+  std::vector<double> heave(n, std::nan(""));
+  Estimator e(d.cfg);
+  // A point may wait for the inertial data of its instant: each goes to its own instant.
+  auto take = [&] {
+    ProfilePoint p;
+    while (e.next_point(&p)) heave[static_cast<size_t>((p.utime - kT0) / kPeriod)] = p.body_heave_m;
+  };
   for (int k = 0; k < n; ++k) {
     const int64_t t = kT0 + k * kPeriod;
     for (char c : order) {
       if (c == 'I') e.add_imu(d.imu(t));
       if (c == 'C') e.add_corner_accel(d.corner(t + corner_phase_us));
-      if (c == 'L') e.add_laser(d.laser(t), &p);
+      if (c == 'L') e.add_laser(d.laser(t));
       if (c == 'G' && k % 40 == 0) e.add_speed({t, 10.0, true});
+      take();
     }
-    heave.push_back(p.body_heave_m);
   }
   *flags = e.fault_flags(kT0 + n * kPeriod);
+  e.finish();
+  take();
+  for (double h : heave) EXPECT_TRUE(std::isfinite(h)) << "a laser sample without its point";
+  return heave;
+}
+
+// The same drive over a sensor network: each channel's messages come `latency` periods after
+// their instant (IMU, corners, laser, GPS), every channel in its own order.
+std::vector<double> heave_with_latency(const std::array<int, 4>& latency, int32_t* flags) {
+  HeavingDrive d;
+  const int n = 2400;
+  struct Event { int64_t arrival; int channel, k; };
+  std::vector<Event> ev;
+  for (int k = 0; k < n; ++k)
+    for (int ch = 0; ch < 4; ++ch)
+      if (ch != 3 || k % 40 == 0) ev.push_back({kT0 + (k + latency[static_cast<size_t>(ch)]) * kPeriod, ch, k});
+  std::stable_sort(ev.begin(), ev.end(), [](const Event& a, const Event& b) { return a.arrival < b.arrival; });
+  std::vector<double> heave(n, std::nan(""));
+  Estimator e(d.cfg);
+  ProfilePoint p;
+  for (const Event& x : ev) {
+    const int64_t t = kT0 + x.k * kPeriod;
+    if (x.channel == 0) e.add_imu(d.imu(t));
+    if (x.channel == 1) e.add_corner_accel(d.corner(t));
+    if (x.channel == 2) e.add_laser(d.laser(t));
+    if (x.channel == 3) e.add_speed({t, 10.0, true});
+    while (e.next_point(&p)) heave[static_cast<size_t>((p.utime - kT0) / kPeriod)] = p.body_heave_m;
+  }
+  *flags = e.fault_flags(kT0 + n * kPeriod);
+  e.finish();
+  while (e.next_point(&p)) heave[static_cast<size_t>((p.utime - kT0) / kPeriod)] = p.body_heave_m;
+  for (double h : heave) EXPECT_TRUE(std::isfinite(h)) << "a laser sample without its point";
   return heave;
 }
 
@@ -122,8 +170,8 @@ TEST(Estimator, UsesTheCornerAccelerometersWhateverOrderTheirMessagesComeIn) {
   const std::vector<double> fused = heave_after("ICGL", 0, &flags);
   EXPECT_FALSE(flags & faults::kNoCornerAccel);
   ASSERT_GT(max_difference(fused, imu_only), 5e-4) << "the drive must tell a fused heave from an IMU-only one";
-  // The corners come after the lasers, or after the GPS sample, of their instant: the step the
-  // laser needed went without them and is taken again when they come.
+  // The corners come after the lasers, or after the GPS sample, of their instant: the laser and
+  // the GPS sample wait for the step, and the step for them.
   for (const char* order : {"IGLC", "IGCL", "CIGL", "GICL"}) {
     EXPECT_LT(max_difference(heave_after(order, 0, &flags), fused), 1e-6) << order;
     EXPECT_FALSE(flags & faults::kNoCornerAccel) << order;
@@ -141,5 +189,22 @@ TEST(Estimator, InterpolatesCornerAccelerometersThatSampleBetweenTheImusInstants
     // interpolation of a 1.2 Hz signal across 5 ms), and the corners count as used
     EXPECT_LT(max_difference(h, fused), 0.05 * imu_error) << phase;
     EXPECT_FALSE(flags & faults::kNoCornerAccel) << phase;
+  }
+}
+
+TEST(Estimator, AnInputThatComesBeforeTheInertialDataOfItsInstantWaitsForThem) {
+  // GIVEN: the GPS 0.1 s late, as the plant's; the IMU, the corners and the laser each late by
+  // their own node's latency (up to 60 ms), a laser sample coming up to 12 periods before the
+  // inertial data of its instant
+  int32_t flags = 0;
+  const std::vector<double> in_order = heave_with_latency({0, 0, 0, 20}, &flags);
+  const double imu_error = max_difference(heave_after("IGL", 0, &flags), heave_after("ICGL", 0, &flags));
+  for (const std::array<int, 4>& latency : {std::array<int, 4>{8, 3, 0, 20}, std::array<int, 4>{0, 12, 2, 20},
+                                             std::array<int, 4>{3, 0, 9, 0}, std::array<int, 4>{12, 12, 0, 2}}) {
+    // THEN: every laser sample gets its point, with the corners fused: the heave of the drive in
+    // order (the GPS taken in at another place of the stream moves it by micrometres at most)
+    const std::vector<double> h = heave_with_latency(latency, &flags);
+    EXPECT_LT(max_difference(h, in_order), 1e-3 * imu_error) << latency[0] << latency[1] << latency[2] << latency[3];
+    EXPECT_FALSE(flags & faults::kNoCornerAccel);
   }
 }

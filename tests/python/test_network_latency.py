@@ -1,9 +1,10 @@
-"""Mode kalman, and either mode's --offline, under a realistic sensor network: each channel's messages delayed by an exponential
-latency (mean 20 ms, at most 150 ms), each channel keeping its order. A plant log, rewritten as the
+"""Every mode, live and --offline, under a realistic sensor network: each channel's messages delayed
+by an exponential latency (mean 20 ms, at most 150 ms), each channel keeping its order. A plant log, rewritten as the
 network would deliver it, replayed by the real binary: no valid point is lost to arrival order and
 the profile is as good as in order."""
 
 import lcm
+import pytest
 
 from roadprofile.bench.network_latency import replay
 from roadprofile.sim.network_latency import delay_log
@@ -39,15 +40,15 @@ def _replayed_in_order_and_delayed(sim_log, tmp_path, mode):
     return in_order, delayed, late
 
 
-def test_kalman_loses_no_valid_point_to_network_latency(sim_log, tmp_path):
-    _, delayed, _ = _replayed_in_order_and_delayed(sim_log, tmp_path, "kalman")
-    # A point waits for its instant's inertial and laser messages at most: the window is 0.3 s.
+@pytest.mark.parametrize("mode", ["complementary", "paper", "kalman"])
+def test_no_mode_loses_a_valid_point_to_network_latency(sim_log, tmp_path, mode):
+    # The replay of a log in the order the network delivered it is what the live process sees.
+    _, delayed, _ = _replayed_in_order_and_delayed(sim_log, tmp_path, mode)
+    # A point waits for its instant's inertial (and, mode kalman, laser) messages at most: the
+    # window is 0.3 s.
     assert delayed["waits_ms"].max() < 300.0
 
 
-def test_offline_loses_no_valid_point_to_network_latency(sim_log, tmp_path):
-    # The default mode live marks a laser sample invalid when its inertial data come after it;
-    # --offline has the whole log and takes the messages in the order they were measured.
-    in_order, _, late = _replayed_in_order_and_delayed(sim_log, tmp_path, "offline")
-    live = replay(late, "complementary", tmp_path / "c.lcmlog")
-    assert live["valid"] < 0.9 * in_order["valid"]  # what the order costs without the whole log
+@pytest.mark.parametrize("mode", ["offline", "kalman-offline"])
+def test_offline_loses_no_valid_point_to_network_latency(sim_log, tmp_path, mode):
+    _replayed_in_order_and_delayed(sim_log, tmp_path, mode)
