@@ -1,12 +1,16 @@
 """Every mode, live and --offline, under a realistic sensor network: each channel's messages delayed
 by an exponential latency (mean 20 ms, at most 150 ms), each channel keeping its order. A plant log, rewritten as the
-network would deliver it, replayed by the real binary: no valid point is lost to arrival order and
-the profile is as good as in order."""
+network would deliver it, replayed by the real binary and played live on a loopback bus: no valid
+point is lost to arrival order and the profile is as good as in order."""
+
+import time
 
 import lcm
+import numpy as np
 import pytest
 
-from roadprofile.bench.network_latency import replay
+from conftest import BUILD, LiveProcesses
+from roadprofile.bench.network_latency import replay, scored
 from roadprofile.sim.network_latency import delay_log
 
 
@@ -52,3 +56,55 @@ def test_no_mode_loses_a_valid_point_to_network_latency(sim_log, tmp_path, mode)
 @pytest.mark.parametrize("mode", ["offline", "kalman-offline"])
 def test_offline_loses_no_valid_point_to_network_latency(sim_log, tmp_path, mode):
     _replayed_in_order_and_delayed(sim_log, tmp_path, mode)
+
+
+class Recorder:
+    """Every message on the bus into a log, with its arrival time: a subscriber whose queue holds
+    any burst (lcm-logger's drops some when the estimator publishes the points that waited)."""
+
+    def __init__(self, url, path):
+        import threading
+        self.lc, self.events, self.stop = lcm.LCM(url), [], threading.Event()
+        self.sub = self.lc.subscribe(".*", lambda ch, data: self.events.append((time.time(), ch, data)))
+        self.sub.set_queue_capacity(1_000_000)
+        self.path = path
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        while not self.stop.is_set():
+            self.lc.handle_timeout(50)
+
+    def close(self):
+        self.stop.set()
+        self.thread.join(5)
+        log = lcm.EventLog(str(self.path), "w", overwrite=True)
+        for t, ch, data in self.events:
+            log.write_event(int(t * 1e6), ch, data)
+        log.close()
+
+
+@pytest.mark.parametrize("mode", ["complementary", "kalman"])
+def test_the_live_estimator_loses_no_valid_point_to_network_latency(sim_log, tmp_path, bus_url, mode):
+    """The delayed log played on the bus in real time by LCM's own lcm-logplayer, the estimator
+    live, a subscriber recording what it publishes."""
+    import subprocess
+
+    from roadprofile.lcm_util import real_lcm_binary
+    in_order, _, late = _replayed_in_order_and_delayed(sim_log, tmp_path, mode)
+    url = bus_url + "&recv_buf_size=4194304"
+    rec = tmp_path / "live.lcmlog"
+    recorder = Recorder(url, rec)
+    with LiveProcesses() as live:
+        est = live.start([BUILD / "bin" / "roadprofile-estimator", "--quiet", "--lcm-url", url, "--mode", mode])
+        time.sleep(0.5)
+        subprocess.run([real_lcm_binary("lcm-logplayer"), "-l", url, str(late)], check=True, timeout=120,
+                       stdout=subprocess.DEVNULL)
+        time.sleep(1.0)  # the reorder window and more: what waits is out
+        assert est.poll() is None, "the estimator died"
+    recorder.close()
+    got = scored(rec)
+    assert got["valid"] >= 0.98 * in_order["valid"], (got["valid"], in_order["valid"])
+    assert got["rms_mm"] <= 1.2 * in_order["rms_mm"]
+    # Published within the reorder window (0.3 s) of its laser message's arrival, bar scheduling.
+    assert np.percentile(got["waits_ms"], 99) < 300.0

@@ -46,6 +46,12 @@ def arrival_to_publish_ms(path: str) -> np.ndarray:
 def replay(log: Path, mode: str, out: Path) -> dict:
     subprocess.run([binary("roadprofile-estimator"), "--quiet", *MODE_FLAGS[mode], "--replay", str(log),
                     "--output", str(out)], check=True, env=lcm_env())
+    return scored(out)
+
+
+def scored(out: Path) -> dict:
+    """Of an estimator's output log (a replay's, or a live recording): the valid points, the
+    worst laser's height RMS (mm) and each point's wait from its laser message's arrival (ms)."""
     s = score_log(str(out), bump=BUMP)
     valid = sum(round(v.valid_fraction * v.samples) for v in s["lasers"].values())
     rms = max(v.rms_mm for v in s["lasers"].values())
