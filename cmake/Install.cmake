@@ -1,6 +1,7 @@
 # cmake --install build --prefix P, and the Debian package (cpack -G DEB in build/).
 #
-#   P/bin/                      roadprofile-estimator, roadprofile-calibrate, roadprofile (Python CLI)
+#   P/bin/                      roadprofile-estimator, roadprofile-calibrate, roadprofile-recorder,
+#                               roadprofile (Python CLI)
 #   P/share/roadprofile/config/ the example configs (the default config of the installed commands)
 #   P/include/roadprofile/      the message types for C++ (header-only, from lcm-gen)
 #   P/share/java/               roadprofile_lcmtypes.jar, for lcm-spy
@@ -15,9 +16,9 @@ set(RP_SITE_DIR_REL ${CMAKE_INSTALL_LIBDIR}/roadprofile/site)
 get_filename_component(RP_LCM_SITE "${lcm_DIR}/../../.." ABSOLUTE)
 
 # The C++ commands find liblcm in the site folder, wherever the prefix is.
-set_target_properties(roadprofile-estimator roadprofile-calibrate PROPERTIES
+set_target_properties(roadprofile-estimator roadprofile-calibrate roadprofile-recorder PROPERTIES
   INSTALL_RPATH "$ORIGIN/../${RP_SITE_DIR_REL}/lib")
-install(TARGETS roadprofile-estimator roadprofile-calibrate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS roadprofile-estimator roadprofile-calibrate roadprofile-recorder RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 configure_file(${PROJECT_SOURCE_DIR}/deploy/roadprofile.in ${CMAKE_BINARY_DIR}/deploy/roadprofile @ONLY)
 install(PROGRAMS ${CMAKE_BINARY_DIR}/deploy/roadprofile DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -47,7 +48,6 @@ foreach(unit roadprofile-estimator roadprofile-recorder)
     set(RP_BIN_DIR \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}\")
     set(RP_CONFIG_DIR \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/roadprofile/config\")
     set(RP_DOC_DIR \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DOCDIR}\")
-    set(RP_LCM_BIN_DIR \"\${CMAKE_INSTALL_PREFIX}/${RP_SITE_DIR_REL}/bin\")
     configure_file(\"${PROJECT_SOURCE_DIR}/deploy/systemd/${unit}.service.in\" \"${CMAKE_BINARY_DIR}/deploy/${unit}.service\" @ONLY)
     file(INSTALL \"${CMAKE_BINARY_DIR}/deploy/${unit}.service\" DESTINATION \"\${CMAKE_INSTALL_PREFIX}/lib/systemd/system\")
   ")

@@ -62,6 +62,11 @@ target_link_libraries(rp_estimator_node PUBLIC rp_core roadprofile_lcmtypes lcm)
 add_executable(roadprofile-estimator estimator/main.cpp)
 target_link_libraries(roadprofile-estimator PRIVATE rp_estimator_node rp_config lcm CLI11::CLI11 PkgConfig::SYSTEMD)
 
+# The in-car recorder: every message on the bus into log files (lcm-logger's format).
+add_executable(roadprofile-recorder recorder/main.cpp)
+target_include_directories(roadprofile-recorder PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(roadprofile-recorder PRIVATE lcm CLI11::CLI11)
+
 # Calibration of laser geometry (Ceres, OpenCV for the coarse alignment).
 add_library(rp_calibrate STATIC calibrate/calibration_data.cpp calibrate/calibrator.cpp calibrate/imu_mount.cpp
             calibrate/vehicle_fit.cpp)

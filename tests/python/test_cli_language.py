@@ -16,11 +16,12 @@ from conftest import ROOT
 from roadprofile.lcm_util import lcm_env
 
 PY = ["sim", "plot", "plot-calibration", "spy", "demo", "roughness", "export"]
-CPP = ["roadprofile-estimator", "roadprofile-calibrate"]
+CPP = ["roadprofile-estimator", "roadprofile-calibrate", "roadprofile-recorder"]
 # What each tool writes and reads, by the common flags it must have.
-WRITES = {"sim", "plot", "plot-calibration", "demo", "export", "roadprofile-estimator", "roadprofile-calibrate"}
+WRITES = {"sim", "plot", "plot-calibration", "demo", "export", "roadprofile-estimator", "roadprofile-calibrate",
+          "roadprofile-recorder"}
 CONFIG = {"sim", "spy", "roadprofile-estimator", "roadprofile-calibrate"}
-QUIET = {"sim", "roughness", "roadprofile-estimator", "roadprofile-calibrate"}
+QUIET = {"sim", "roughness", "roadprofile-estimator", "roadprofile-calibrate", "roadprofile-recorder"}
 
 
 def _cmd(bin_dir, tool):

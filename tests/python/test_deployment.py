@@ -31,14 +31,16 @@ def test_install_runs_from_its_prefix_alone_and_uninstalls(sim_log, tmp_path):
     assert r.returncode == 0, r.stderr
     try:
         est = prefix / "bin" / "roadprofile-estimator"
-        for rel in ["bin/roadprofile-calibrate", "bin/roadprofile", "share/roadprofile/config/paper_halfcar.yaml",
+        for rel in ["bin/roadprofile-calibrate", "bin/roadprofile-recorder", "bin/roadprofile",
+                    "share/roadprofile/config/paper_halfcar.yaml",
                     "include/roadprofile/road_profile_t.hpp", "share/java/roadprofile_lcmtypes.jar",
                     "lib/systemd/system/roadprofile-estimator.service", "lib/systemd/system/roadprofile-recorder.service",
                     "lib/roadprofile/site/bin/lcm-logger", "lib/roadprofile/site/bin/lcm-logplayer",
                     "lib/roadprofile/site/lib/liblcm.so.1"]:
             assert (prefix / rel).exists(), rel
         # One version everywhere: the package's.
-        for cmd in ([est], [prefix / "bin" / "roadprofile-calibrate"], [sys.executable, prefix / "bin" / "roadprofile"]):
+        for cmd in ([est], [prefix / "bin" / "roadprofile-calibrate"], [prefix / "bin" / "roadprofile-recorder"],
+                    [sys.executable, prefix / "bin" / "roadprofile"]):
             r = run([*cmd, "--version"], env=BARE_ENV, cwd=tmp_path)
             assert r.returncode == 0 and r.stdout.split()[-1] == roadprofile.__version__, r.stdout + r.stderr
         # The installed estimator's default config is the installed one, not this checkout's: a
@@ -71,7 +73,7 @@ def test_install_runs_from_its_prefix_alone_and_uninstalls(sim_log, tmp_path):
         est_unit = (prefix / "lib/systemd/system/roadprofile-estimator.service").read_text()
         assert f"ExecStart={est} " in est_unit and "Type=notify" in est_unit and "WatchdogSec=" in est_unit
         rec_unit = (prefix / "lib/systemd/system/roadprofile-recorder.service").read_text()
-        assert f"ExecStart={prefix}/lib/roadprofile/site/bin/lcm-logger" in rec_unit and "--split-mb=" in rec_unit and "ExecReload=" in rec_unit
+        assert f"ExecStart={prefix}/bin/roadprofile-recorder " in rec_unit and "--split-mb=" in rec_unit and "ExecReload=" in rec_unit
     finally:
         r = run(["cmake", "--build", BUILD, "--target", "uninstall"])
     assert r.returncode == 0, r.stderr
