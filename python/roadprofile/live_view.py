@@ -68,9 +68,10 @@ def _outside(ax, artists, check_x: bool) -> bool:
     return False
 
 
-def _pad(ax, fraction: float = 0.25):
-    """Widens the y limits by a fraction of their span, so that the data can move a little
-    before the figure must be drawn again."""
+def _pad(ax, fraction: float = 0.5):
+    """Widens the y limits by a fraction of their span, so that the data can move before the
+    figure must be drawn again: a full draw takes 100-200 ms, against 67 ms per frame at 15 Hz,
+    and a drive's start and a bump each grow the data's span several times over."""
     y0, y1 = ax.get_ylim()
     span = max(y1 - y0, 1e-6)
     ax.set_ylim(y0 - fraction * span, y1 + fraction * span)
