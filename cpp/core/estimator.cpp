@@ -18,9 +18,9 @@ constexpr double kSettleAfterGapS = 2.0;
 // window, at least 1 s (a late sample is weighed against the state at its own instant).
 double history_s(const EstimatorParams& e) { return std::max(1.0, 2.0 * e.reorder_window_s); }
 
-// Room for what may wait: twice the reorder window of `channels` channels at the sensors' rate.
-size_t waiting_capacity(const SystemConfig& c, size_t channels) {
-  return static_cast<size_t>(std::ceil(2.0 * c.estimator.reorder_window_s * c.sensors.rate_hz) + 8) *
+// Room for what may wait: twice the reorder window of `channels` channels at rate_hz.
+size_t waiting_capacity(const SystemConfig& c, double rate_hz, size_t channels) {
+  return static_cast<size_t>(std::ceil(2.0 * c.estimator.reorder_window_s * rate_hz) + 8) *
          std::max<size_t>(1, channels);
 }
 
@@ -42,11 +42,12 @@ Estimator::Estimator(const SystemConfig& c)
       map_(c.estimator.preview_spacing_m, max_footprint_ahead_m(c) + kPreviewBehindAxleM + 5.0,
            static_cast<int>(c.lasers.size())),
       window_us_(static_cast<int64_t>(c.estimator.reorder_window_s * 1e6)),
-      imu_wait_(waiting_capacity(c, 1)),
-      laser_wait_(waiting_capacity(c, c.lasers.size())),
-      speed_wait_(static_cast<size_t>(std::ceil(2.0 * c.estimator.reorder_window_s * c.sensors.speed_rate_hz)) + 4),
-      ready_(waiting_capacity(c, c.lasers.size())),
-      corners_(2 * period_us_, waiting_capacity(c, 1)),
+      laser_offset_us_(static_cast<int64_t>(std::llround(c.sensors.laser_time_offset_s * 1e6))),
+      imu_wait_(waiting_capacity(c, c.sensors.rate_hz, 1)),
+      laser_wait_(waiting_capacity(c, c.sensors.rate_hz, c.lasers.size())),
+      speed_wait_(waiting_capacity(c, c.sensors.speed_rate_hz, 1)),
+      ready_(waiting_capacity(c, c.sensors.rate_hz, c.lasers.size())),
+      corners_(2 * period_us_, waiting_capacity(c, c.sensors.rate_hz, 1)),
       before_provisional_(c.estimator, c.vehicle, 1.0 / c.sensors.rate_hz),
       last_laser_utime_(c.lasers.size(), INT64_MIN),
       laser_backwards_(c.lasers.size(), 0) {
@@ -153,10 +154,9 @@ void Estimator::release(bool all) {
     speed_wait_.pop_front();
     take_speed(w.s);
   }
-  const int64_t offset_us = static_cast<int64_t>(std::llround(config_.sensors.laser_time_offset_s * 1e6));
   while (!laser_wait_.empty()) {
     const LaserSample s = laser_wait_.front();
-    const int64_t t = s.utime + offset_us;
+    const int64_t t = s.utime + laser_offset_us_;
     if (!all && body_state_may_come(t) && !waited_out(t)) break;
     laser_wait_.pop_front();
     if (ready_.full()) ready_.pop_front();  // a caller that never takes its points
@@ -316,7 +316,7 @@ InputResult Estimator::add_speed(const SpeedSample& s) {
     return InputResult::kInvalid;
   if (!monotonic(s.utime, &last_speed_utime_, &speed_backwards_)) return InputResult::kRejected;
   if (newest_utime_ != INT64_MIN &&
-      s.utime < newest_utime_ - static_cast<int64_t>(config_.estimator.reorder_window_s * 1e6))
+      s.utime < newest_utime_ - window_us_)
     return InputResult::kLate;
   if (speed_wait_.full()) release(true);
   speed_wait_.push_back({s, last_imu_utime_});
@@ -364,8 +364,7 @@ void Estimator::make_point(const LaserSample& s, ProfilePoint* out) {
     return;
   }
   out->raw_height_m = raw_height_m(m, s.distance_m);
-  // The laser's clock relative to the IMU's (a calibration result).
-  const int64_t t = s.utime + static_cast<int64_t>(std::llround(config_.sensors.laser_time_offset_s * 1e6));
+  const int64_t t = s.utime + laser_offset_us_;
   BodyState b;
   if (!history_.interpolate(t, 2 * period_us_, &b)) {
     map_.break_line(s.laser_index);

@@ -163,6 +163,7 @@ class Estimator {
   Preview preview_;
 
   int64_t window_us_;  // estimator.reorder_window_s
+  int64_t laser_offset_us_;  // the lasers' clock against the IMU's (sensors.laser_time_offset_s, a calibration result)
   // What waits (the delayed horizon): IMU samples for their corners, laser and GPS samples for
   // the body state of their instant; and the points made, until next_point hands them on.
   RingBuffer<ImuSample> imu_wait_;
